@@ -1,0 +1,45 @@
+"""Trajectory limits of the patching robot's axes (Symbols and Parameters chapter, chapter 6)."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from linesim.config._base import Model
+
+#: Effective radius of the rubber belts [m] and transmission ratio (Symbols chapter).
+BELT_RADIUS = 0.036
+TRANSMISSION_X = 3.0
+
+
+class AxisLimits(Model):
+    """Kinematic limits of one axis: velocity [m/s], acceleration [m/s^2], jerk [m/s^3]."""
+
+    v_max: float = Field(gt=0, description="maximum velocity [m/s]")
+    a_max: float = Field(gt=0, description="maximum acceleration [m/s^2]")
+    j_max: float = Field(gt=0, description="maximum jerk [m/s^3]")
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (self.v_max, self.a_max, self.j_max)
+
+
+def _x_default() -> AxisLimits:
+    # Symbols chapter, "Trajectory generation": phi_M' = 27.778 1/s, phi_M'' = 219.380 1/s^2,
+    # phi_M''' = 10969 1/s^3 at the sprocket, with phi = i_x x / r_r (r_r = 0.036 m, i_x = 3):
+    # x_M' = 27.778 * 0.036 / 3 = 0.333 m/s ... but chapter 6 and issue #2 state the panel
+    # limits as 1 m/s, 7.898 m/s^2, 394.9 m/s^3, i.e. phi * r_r without the gear ratio
+    # (27.778 * 0.036 = 1.000, 219.380 * 0.036 = 7.898, 10969 * 0.036 = 394.9).  We take
+    # the latter, which agrees with the 1 m/s of Figure 6.3.
+    return AxisLimits(v_max=1.0, a_max=7.898, j_max=394.9)
+
+
+def _y_default() -> AxisLimits:
+    # Symbols chapter, "Trajectory generation": y_M' = 0.5 m/s, y_M'' = 2.896 m/s^2,
+    # y_M''' = 144.8 m/s^3.
+    return AxisLimits(v_max=0.5, a_max=2.896, j_max=144.8)
+
+
+class RobotLimits(Model):
+    """Trajectory limits of both axes of an xy-table."""
+
+    x: AxisLimits = Field(default_factory=_x_default)
+    y: AxisLimits = Field(default_factory=_y_default)

@@ -1,0 +1,1 @@
+"""Event log, state traces, the results store (SQLite, Parquet export) and KPIs."""
