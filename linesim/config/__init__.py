@@ -9,3 +9,10 @@ from linesim, so every layer may read its defaults from here.
 from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
+from linesim.config.robot import RobotConfig  # noqa: E402
+
+__all__ += ["RobotConfig"]
+from linesim.config.loader import ConfigError, load_model, parse_model  # noqa: E402
+from linesim.config.scenario import RobotScenario, ScenarioPanel  # noqa: E402
+
+__all__ += ["ConfigError", "load_model", "parse_model", "RobotScenario", "ScenarioPanel"]

@@ -1,0 +1,78 @@
+"""Parameters of the patching robot as a discrete-event model (thesis 2.2, 5.1, 5.2, Symbols).
+
+Robot coordinates (2.4): origin at the drill centre, x in the direction of production flow.
+A panel's longitudinal position is the x of its front end (the panel's pi-y axis, 2.4), so
+the panel coordinate x_pi of a patch is exactly the panel position that puts it under the
+drill (eq. 2.4 with rho-x = 0).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from linesim.config._base import Model
+
+Fidelity = Literal["kinematic", "dynamic"]
+
+
+class RobotConfig(Model):
+    """The patching robot of Figure 2.2 and its process logic control (5.1)."""
+
+    # --- durations (Symbols chapter, "Actuator properties") -------------------------
+    t_patch: float = Field(2.0, gt=0, description="T_p, patching action [s] (2.2.2)")
+    t_clamp: float = Field(1.0, ge=0, description="T_c, engage/release clamping [s]")
+    t_lift: float = Field(1.0, ge=0, description="T_z, elevate/lower an xy-table [s]")
+
+    # --- conveyors (5.2.1) ----------------------------------------------------------
+    # The Symbols chapter's values of v_gamma and T_gamma are illegible in the source
+    # ("theta" and "2").  Assumption: the conveyors run at 0.5 m/s (half the belts' v_max,
+    # a usual feed speed) and reach it in 0.2 s.  Both configurable.
+    conveyor_velocity: float = Field(0.5, gt=0, description="v_gamma [m/s] (assumption)")
+    conveyor_rise_time: float = Field(0.2, ge=0, description="T_gamma [s] (assumption)")
+
+    # --- light barriers (Symbols chapter, "Geometry") -------------------------------
+    x_lb11: float = -1.575
+    x_lb12: float = -0.875
+    x_lb13: float = -0.175
+    x_lb21: float = 0.175
+    x_lb22: float = 0.875
+    x_lb23: float = 1.575
+
+    # --- position tracking cameras (5.2.2) ------------------------------------------
+    camera1_fov: tuple[float, float] = (-0.350, -0.175)
+    camera2_fov: tuple[float, float] = (0.175, 0.350)
+
+    # --- lateral positions (5.1) ----------------------------------------------------
+    y_cnv1: float = Field(0.250, description="lateral position of Conveyor 1 [m] (5.1)")
+    y_cnv2: float = Field(0.250, description="lateral position of Conveyor 2 [m] (5.1)")
+
+    # --- where the thesis is silent (assumptions) -----------------------------------
+    # A stopper singulates waiting panels on Conveyor 1 just before LB11, so that a panel
+    # can only run into XY-Table 1 while the table is in Idle (5.1, "activate Conveyor 1").
+    gate_offset: float = Field(0.05, ge=0, description="stopper distance before LB11 [m]")
+    queue_gap: float = Field(0.30, ge=0, description="gap between queued panels [m]")
+    # Conveyor 2 carries a moved-out panel on until its rear end is this far past LB23.
+    outfeed_clearance: float = Field(0.10, ge=0, description="[m] past LB23 before handoff")
+    # Two panels on the robot keep at least this gap (interlock; the thesis's logic keeps
+    # them apart by the order of its states, this makes the guarantee explicit).
+    min_panel_gap: float = Field(0.02, ge=0, description="[m] between panels on the robot")
+    fidelity: Fidelity = Field("kinematic", description="positioning fidelity (issue #5)")
+    # A state machine that makes no transition for this long while it holds work is
+    # reported as a deadlock naming the states of both tables.
+    watchdog_timeout: float = Field(3600.0, gt=0, description="[s] of simulated time")
+
+    @model_validator(mode="after")
+    def _check_geometry(self) -> RobotConfig:
+        xs = [self.x_lb11, self.x_lb12, self.x_lb13, self.x_lb21, self.x_lb22, self.x_lb23]
+        if any(b <= a for a, b in zip(xs, xs[1:], strict=False)):
+            raise ValueError(f"light barriers must be increasing in x, got {xs}")
+        if not self.x_lb13 < 0 < self.x_lb21:
+            raise ValueError(
+                f"the drill (x = 0) must lie between LB13 ({self.x_lb13}) and LB21 ({self.x_lb21})"
+            )
+        for name, (a, b) in (("camera1_fov", self.camera1_fov), ("camera2_fov", self.camera2_fov)):
+            if not a < b:
+                raise ValueError(f"{name} must be an interval (lo < hi), got {(a, b)}")
+        return self

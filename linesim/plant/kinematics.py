@@ -1,0 +1,67 @@
+"""Motion profiles of panels between the events of the DES (for timing and for the record).
+
+Conveyors (5.2.1) are velocity controlled with a maximum velocity ``v`` reached in the rise
+time ``T``: a trapezoidal velocity profile with constant acceleration ``v / T``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def conveyor_duration(distance: float, v: float, rise_time: float) -> float:
+    """Time [s] to move ``|distance|`` [m] from rest to rest at velocity ``v`` [m/s]."""
+    d = abs(distance)
+    if d == 0.0:
+        return 0.0
+    if rise_time <= 0.0:
+        return d / v
+    acc = v / rise_time
+    if d >= v * rise_time:  # reaches v: ramp up and down cover v * T together
+        return d / v + rise_time
+    return 2.0 * math.sqrt(d / acc)
+
+
+def conveyor_position(t: ArrayLike, distance: float, v: float, rise_time: float) -> NDArray:
+    """Signed distance covered at time ``t`` of the move of :func:`conveyor_duration`."""
+    t = np.asarray(t, dtype=float)
+    d = abs(distance)
+    sgn = 1.0 if distance >= 0 else -1.0
+    total = conveyor_duration(d, v, rise_time)
+    if d == 0.0:
+        return np.zeros_like(t)
+    tc = np.clip(t, 0.0, total)
+    if rise_time <= 0.0:
+        return sgn * v * tc
+    acc = v / rise_time
+    if d >= v * rise_time:
+        ramp = rise_time
+        vp = v
+    else:
+        ramp = total / 2.0
+        vp = acc * ramp
+    s_up = 0.5 * acc * np.minimum(tc, ramp) ** 2
+    s_cruise = vp * np.clip(tc - ramp, 0.0, total - 2 * ramp)
+    td = np.clip(tc - (total - ramp), 0.0, ramp)
+    s_down = vp * td - 0.5 * acc * td**2
+    return sgn * np.minimum(s_up + s_cruise + s_down, d)
+
+
+def conveyor_time_at(s: float, distance: float, v: float, rise_time: float) -> float:
+    """Time at which the move of :func:`conveyor_duration` has covered ``s`` of ``distance``."""
+    d = abs(distance)
+    s = min(max(s, 0.0), d)
+    total = conveyor_duration(d, v, rise_time)
+    if s == d:
+        return total
+    lo, hi = 0.0, total
+    for _ in range(80):  # bisection on a monotone profile: exact to ~1e-20 s relative
+        mid = 0.5 * (lo + hi)
+        if abs(float(conveyor_position(mid, d, v, rise_time))) < s:
+            lo = mid
+        else:
+            hi = mid
+    return hi

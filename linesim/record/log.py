@@ -1,0 +1,80 @@
+"""The event log of one simulation run: what happened, when, to whom.
+
+Model code calls the ``log_*`` methods (probes); it never formats output.  The log is
+append-only and kept in plain Python lists while the simulation runs (cheap), and becomes
+pandas DataFrames through :meth:`EventLog.frames` afterwards.  The results store (SQLite,
+Parquet) is built from these frames.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any
+
+import pandas as pd
+
+#: Columns of every table the log produces (also the schema of the results store).
+SCHEMA: dict[str, tuple[str, ...]] = {
+    # state intervals of every state machine / station
+    "states": ("component", "state", "state_name", "panel", "start", "end"),
+    # step signals: value holds from ``time`` until the next row of the same signal
+    "signals": ("time", "signal", "value"),
+    # panel motion segments in robot coordinates (x = front end); the panel follows a
+    # rest-to-rest profile of kind ``profile`` over [start, start + t_move], then rests
+    "motion": ("panel", "start", "end", "t_move", "x0", "x1", "y0", "y1", "profile", "by"),
+    # one row per panel (side) that went through a station, written when it leaves
+    "panels": ("panel", "side", "length", "width", "mass", "arrived", "entered", "left"),
+    "patches": ("panel", "side", "order", "x", "y", "done_by", "start", "end"),
+    "positioning": (
+        "panel", "side", "step", "kind", "mode", "start", "duration",
+        "error_x", "error_y", "updates",
+    ),
+    "events": ("time", "component", "event", "panel", "detail"),
+}
+
+
+class EventLog:
+    """Append-only record of a run, table by table (see :data:`SCHEMA`)."""
+
+    def __init__(self) -> None:
+        self._rows: dict[str, list[tuple[Any, ...]]] = defaultdict(list)
+        self._open_states: dict[str, tuple[int, str, str | None, float]] = {}
+
+    # -- probes ------------------------------------------------------------------------
+    def state(self, t: float, component: str, state: int, name: str,
+              panel: str | None = None) -> None:
+        """``component`` enters ``state`` at ``t`` (closes its previous state interval)."""
+        prev = self._open_states.get(component)
+        if prev is not None:
+            self._rows["states"].append((component, prev[0], prev[1], prev[2], prev[3], t))
+        self._open_states[component] = (state, name, panel, t)
+
+    def signal(self, t: float, signal: str, value: float) -> None:
+        self._rows["signals"].append((t, signal, value))
+
+    def event(self, t: float, component: str, event: str, panel: str | None = None,
+              detail: str = "") -> None:
+        self._rows["events"].append((t, component, event, panel, detail))
+
+    def add(self, table: str, **row: Any) -> None:
+        """Append one row to ``table``; the keys must be exactly its columns."""
+        cols = SCHEMA[table]
+        if set(row) != set(cols):
+            raise KeyError(f"{table}: expected columns {cols}, got {tuple(row)}")
+        self._rows[table].append(tuple(row[c] for c in cols))
+
+    def close(self, t: float) -> None:
+        """Close every open state interval at the end time ``t`` of the run."""
+        for component, (state, name, panel, t0) in self._open_states.items():
+            self._rows["states"].append((component, state, name, panel, t0, t))
+        self._open_states.clear()
+
+    # -- results -----------------------------------------------------------------------
+    def frames(self) -> dict[str, pd.DataFrame]:
+        """Every table as a DataFrame, sorted by time, with the columns of :data:`SCHEMA`."""
+        out: dict[str, pd.DataFrame] = {}
+        for table, cols in SCHEMA.items():
+            df = pd.DataFrame(self._rows.get(table, []), columns=list(cols))
+            key = next(k for k in ("start", "time", "arrived") if k in cols)
+            out[table] = df.sort_values(key, kind="stable").reset_index(drop=True)
+        return out
