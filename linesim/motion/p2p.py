@@ -37,7 +37,7 @@ def p2p_phases(
     else:
         a_peak = a_max
     tj_full = 2.0 * a_peak / j_max  # (3.39)
-    ta_full = v_max / a_peak - tj_full / 2.0  # (3.40), >= 0 by construction
+    ta_full = max(v_max / a_peak - tj_full / 2.0, 0.0)  # (3.40), >= 0 up to round-off
     # Distance of accelerating to v_max and braking again (T_v = 0 in (3.41)).
     d_full = a_peak * (tj_full**2 + 3.0 * tj_full * ta_full + 2.0 * ta_full**2) / 2.0
 
@@ -53,7 +53,7 @@ def p2p_phases(
     cruise = d >= d_full
     tj[cruise] = tj_full
     ta[cruise] = ta_full
-    tv[cruise] = d[cruise] / v_max - (tj_full + ta_full)  # (3.41) simplified
+    tv[cruise] = np.maximum(d[cruise] / v_max - (tj_full + ta_full), 0.0)  # (3.41) simplified
 
     mid = (~cruise) & (d >= d_acc)
     if np.any(mid):
@@ -82,7 +82,7 @@ def p2p_duration_scalar(distance: float, v_max: float, a_max: float, j_max: floa
     if v_max * j_max < a_max * a_max:  # Case 1: v_max before a_max (3.42)
         a_peak = np.sqrt(j_max * v_max)
     tj_full = 2.0 * a_peak / j_max  # (3.39)
-    ta_full = v_max / a_peak - tj_full / 2.0  # (3.40)
+    ta_full = max(v_max / a_peak - tj_full / 2.0, 0.0)  # (3.40)
     d_full = a_peak * (tj_full * tj_full + 3.0 * tj_full * ta_full + 2.0 * ta_full * ta_full) / 2.0
     if d >= d_full:  # cruise at v_max: T = d / v + T_j + T_a, from (3.38), (3.41)
         return d / v_max + tj_full + ta_full
