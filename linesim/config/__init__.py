@@ -9,3 +9,4 @@ from linesim, so every layer may read its defaults from here.
 from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
+from linesim.config.placement import PlacementConfig  # noqa: E402,F401

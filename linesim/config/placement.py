@@ -1,0 +1,116 @@
+"""Patch placement parameters (thesis 3.1.2, 3.1.3; Symbols and Parameters chapter).
+
+Every default is from the thesis where it gives one; the constraint values of (3.1b) are not
+given there and are stated assumptions, documented at the field.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from linesim.config._base import Model
+
+#: Patch radius R [m] (Symbols chapter; 2.2.2: "a circular hole, which is 2R = 0.030 m").
+PATCH_RADIUS = 0.015
+
+#: Overlap of two lattice-neighbour patches (centre distance sqrt(3) R) as a fraction of one
+#: patch area: the lens 2 R^2 acos(sqrt(3)/2) - (sqrt(3)/2) R^2 over pi R^2 = 0.0577.
+#: The hexagonal covering (3.1.1, [90]) has exactly this overlap; 3.1.2 asks that "the
+#: patches themselves must not overlap too much", i.e. no more than their lattice neighbours.
+LATTICE_OVERLAP_FRACTION = (2.0 * math.acos(math.sqrt(3.0) / 2.0) - math.sqrt(3.0) / 2.0) / math.pi
+
+PlacementMethod = Literal["hex", "reduce"]
+
+
+class PlacementConfig(Model):
+    """Settings of the patch placement (Algorithm 1, 3.1.2) and its constraints (3.1b).
+
+    The pose grid: the defect is shifted by ``dx`` in ``[0, x_period)`` with step ``step_x``,
+    by ``dy`` in ``[0, y_period)`` with step ``step_y`` and rotated by ``phi`` in
+    ``[0, phi_period)`` with step ``step_phi`` against a tessellation of flat-topped hexagons
+    of side ``radius``.  The thesis grid (3.1.2) is 2R x sqrt(3)R x pi/3 in 1 mm, 1 mm, pi/36
+    steps: 30 * 26 * 12 = 9360 poses.
+    """
+
+    radius: float = Field(PATCH_RADIUS, gt=0, le=0.1, description="patch radius R [m]")
+    step_x: float = Field(0.001, gt=0, description="x step of the pose grid [m] (3.1.2)")
+    step_y: float = Field(0.001, gt=0, description="y step of the pose grid [m] (3.1.2)")
+    step_phi: float = Field(
+        math.pi / 36, gt=0, description="rotation step of the pose grid [rad] (3.1.2)"
+    )
+    # 3.1.2: "moved over an x-distance of the width of a hexagon, 2R".  (For the flat-topped
+    # tessellation a shift of 1.5 R in x combined with sqrt(3)/2 R in y already repeats the
+    # pattern, so 2R is a superset of one period; we keep the thesis's 2R to get its 9360.)
+    x_period_factor: float = Field(
+        2.0, gt=0, le=4.0, description="x range of the pose grid in units of R (thesis: 2)"
+    )
+    # 3.1.2: "a y-distance of the height of a hexagon, sqrt(3) R".
+    y_period_factor: float = Field(
+        math.sqrt(3.0), gt=0, le=4.0, description="y range in units of R (thesis: sqrt 3)"
+    )
+    # 3.1.2: "rotated around pi/3, the pattern starts to repeat itself".
+    phi_period: float = Field(math.pi / 3, gt=0, le=2 * math.pi, description="[rad]")
+
+    # --- constraints (3.1b) -------------------------------------------------------------
+    # ASSUMPTION: the thesis asks for "a minimum overlap with solid wood" without a value.
+    # 10 % of the patch area on solid wood (inside the panel outline, outside the defect and
+    # outside the other patches of the same defect).
+    min_solid_fraction: float = Field(
+        0.10, ge=0, le=1, description="minimum fraction of each patch area on solid wood"
+    )
+    # 3.1.2: "the patches themselves must not overlap too much": at most what two lattice
+    # neighbours overlap (plus a relative tolerance for rounding), as a fraction of one patch.
+    max_overlap_fraction: float = Field(
+        LATTICE_OVERLAP_FRACTION * (1.0 + 1e-6),
+        ge=0,
+        le=1,
+        description="maximum pairwise overlap of two patches, fraction of one patch area",
+    )
+    # 3.1 and 3.1.3: "the maximum number of patches per defect is limited due to quality
+    # reasons" (no value given).  ASSUMPTION: 8; Figure 3.3 shows a six-patch defect accepted.
+    max_patches: int = Field(8, ge=1, le=1000, description="maximum patches per defect")
+    # 2.4 / 3.1b: patch centres must lie on the panel (inside its outline).
+    centers_on_panel: bool = True
+
+    # --- method -------------------------------------------------------------------------
+    #: "hex": the thesis's Algorithm 1 as it is.  "reduce": the lattice optimum, then
+    #: redundant circles dropped and a continuous local refinement (never more patches).
+    method: PlacementMethod = "reduce"
+    # 3.1.3: "the algorithm can be terminated any time".  None: no limit.
+    time_budget: float | None = Field(None, gt=0, description="time budget per defect [s]")
+    #: "reduce": how many of the best lattice poses are tried for dropping circles.
+    reduce_candidates: int = Field(24, ge=1, le=10000)
+    #: "reduce": objective evaluations of the continuous refinement per attempt.
+    refine_evaluations: int = Field(120, ge=0, le=100000)
+
+    @model_validator(mode="after")
+    def _grid_not_empty(self) -> PlacementConfig:
+        n = self.grid_shape
+        if n[0] * n[1] * n[2] > 5_000_000:
+            raise ValueError(
+                f"pose grid has {n[0] * n[1] * n[2]} poses (shape {n}); expected at most 5e6"
+            )
+        return self
+
+    @property
+    def grid_shape(self) -> tuple[int, int, int]:
+        """Number of (phi, dy, dx) grid values: (12, 26, 30) for the thesis grid."""
+        r = self.radius
+        return (
+            _count(self.phi_period, self.step_phi),
+            _count(self.y_period_factor * r, self.step_y),
+            _count(self.x_period_factor * r, self.step_x),
+        )
+
+    @property
+    def n_poses(self) -> int:
+        a, b, c = self.grid_shape
+        return a * b * c
+
+
+def _count(period: float, step: float) -> int:
+    # Values 0, step, 2 step, ... strictly below the period (rounded to tolerate 0.03/0.001).
+    return max(1, math.ceil(period / step - 1e-9))

@@ -1,0 +1,260 @@
+"""Numba kernels of the hexagonal-tessellation search (thesis 3.1.2, Algorithm 1).
+
+Geometry.  The tessellation consists of flat-topped hexagons of side R (vertices at the
+angles 0, 60, ..., 300 degrees) centred at the lattice points
+``c(i, j) = (1.5 R i, sqrt(3) R (j + i / 2))``; the lattice rows are the lines
+``y = k sqrt(3) R / 2`` and a row ``k`` holds the points ``x = 1.5 R (k mod 2) + 3 R m``.
+
+A pose ``(phi, dx, dy)`` rotates the defect by ``phi`` about its centroid (moved to the
+origin, Algorithm 1 line 5) and shifts it by ``t = (dx, dy)``.  Algorithm 1 keeps the
+hexagons whose intersection with the moved defect has positive area (lines 15-29); since
+the hexagons tile the plane without overlap, this is the same set as "the hexagons whose
+interior meets the interior of the defect".  The hexagon at ``c`` does so exactly when
+``c - t`` lies in the interior of the Minkowski sum ``M = D_phi (+) H`` of the rotated defect
+and one hexagon at the origin (H is centrally symmetric).  ``M`` is the union of ``D_phi``
+and the sweeps ``e (+) H`` of all its edges ``e``; every sweep is convex.
+
+So the count of a pose is the number of points ``c - t`` inside ``M``.  For a fixed lattice
+row and ``dy`` all these points lie on one horizontal line ``y = y_row - dy``; the kernel
+cuts ``M`` with that line (open intervals: one per edge sweep, plus the interior spans of
+``D_phi`` by crossing parity), merges them, and adds one to the count of every ``dx`` whose
+point falls inside.  Cost per rotation: O(rows * n_dy * n_vertices log n_vertices); the
+thesis's intersection/difference loop costs O(n_vertices^2) per pose (Figure 3.4, (3.4)).
+
+Kernels return status codes; the wrappers in :mod:`linesim.optimize.placement` raise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+OK = 0
+ERR_TOO_FEW_VERTICES = 1
+ERR_NOT_FINITE = 2
+
+_SQRT3 = math.sqrt(3.0)
+
+
+@njit(cache=True)
+def _slice_intervals(vx, vy, y, radius, lo, hi):
+    """Open intervals of the horizontal line ``y`` inside ``M = D (+) H``; returns their number.
+
+    ``lo``/``hi`` are scratch arrays of length >= 2 n (n = number of vertices).
+    """
+    n = vx.shape[0]
+    h = 0.5 * _SQRT3 * radius  # apothem of the hexagon
+    inv_s3 = 1.0 / _SQRT3
+    m = 0
+    # Edge sweeps e (+) H.  The line cuts the convex sweep in an interval whose ends are
+    # min_s(p_x + s d_x - w(eta(s))) and max_s(p_x + s d_x + w(eta(s))), eta(s) = y - p_y - s d_y,
+    # w(eta) = R - |eta| / sqrt(3) the half-width of H at height eta: piecewise linear, so
+    # the extremes are at the ends of the feasible s-range or where eta = 0.
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        px = vx[i]
+        py = vy[i]
+        dxe = vx[j] - px
+        dye = vy[j] - py
+        e0 = y - py
+        if dye == 0.0:
+            if abs(e0) >= h:
+                continue
+            w = radius - abs(e0) * inv_s3
+            a = min(px, px + dxe) - w
+            b = max(px, px + dxe) + w
+        else:
+            s1 = (e0 - h) / dye
+            s2 = (e0 + h) / dye
+            if s1 > s2:
+                s1, s2 = s2, s1
+            if s1 < 0.0:
+                s1 = 0.0
+            if s2 > 1.0:
+                s2 = 1.0
+            if s1 >= s2:
+                continue
+            a = np.inf
+            b = -np.inf
+            for k in range(3):
+                if k == 0:
+                    s = s1
+                elif k == 1:
+                    s = s2
+                else:
+                    s = e0 / dye
+                    if s <= s1 or s >= s2:
+                        continue
+                eta = e0 - s * dye
+                w = radius - abs(eta) * inv_s3
+                if w < 0.0:
+                    w = 0.0
+                x = px + s * dxe
+                if x - w < a:
+                    a = x - w
+                if x + w > b:
+                    b = x + w
+        if a < b:
+            lo[m] = a
+            hi[m] = b
+            m += 1
+    # Interior spans of D itself (crossing parity, half-open rule on the vertices).
+    start = m
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        yi = vy[i]
+        yj = vy[j]
+        if (yi > y) != (yj > y):
+            lo[m] = vx[i] + (y - yi) * (vx[j] - vx[i]) / (yj - yi)
+            m += 1
+    nc = m - start
+    if nc >= 2:
+        xs = np.sort(lo[start:m])
+        m = start
+        for k in range(0, nc - 1, 2):
+            lo[m] = xs[k]
+            hi[m] = xs[k + 1]
+            m += 1
+    else:
+        m = start
+    return m
+
+
+@njit(cache=True)
+def _merge(lo, hi, m, out_lo, out_hi):
+    """Merge ``m`` intervals into disjoint sorted ones; returns their number."""
+    if m == 0:
+        return 0
+    order = np.argsort(lo[:m])
+    k = 0
+    cur_lo = lo[order[0]]
+    cur_hi = hi[order[0]]
+    for t in range(1, m):
+        a = lo[order[t]]
+        b = hi[order[t]]
+        if a <= cur_hi:
+            if b > cur_hi:
+                cur_hi = b
+        else:
+            out_lo[k] = cur_lo
+            out_hi[k] = cur_hi
+            k += 1
+            cur_lo = a
+            cur_hi = b
+    out_lo[k] = cur_lo
+    out_hi[k] = cur_hi
+    return k + 1
+
+
+@njit(cache=True)
+def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
+    """Hexagon counts of all translations for one rotation of the defect.
+
+    Parameters
+    ----------
+    vx, vy : (n,) float arrays
+        The rotated defect, centroid at the origin [m]; the ring is closed implicitly.
+    radius : float
+        Hexagon side = patch radius R [m].
+    step_x, n_x, step_y, n_y : grid of the translations ``dx = k step_x`` (k < n_x),
+        ``dy = l step_y`` (l < n_y) [m].
+    counts : (n_y, n_x) int64 array, overwritten with the hexagon count of each pose.
+
+    Returns
+    -------
+    int
+        Status code: OK, ERR_TOO_FEW_VERTICES or ERR_NOT_FINITE.
+    """
+    n = vx.shape[0]
+    if n < 3:
+        return ERR_TOO_FEW_VERTICES
+    for i in range(n):
+        if not (math.isfinite(vx[i]) and math.isfinite(vy[i])):
+            return ERR_NOT_FINITE
+    counts[:, :] = 0
+    h = 0.5 * _SQRT3 * radius
+    row = 0.5 * _SQRT3 * radius  # spacing of lattice rows
+    period = 3.0 * radius  # spacing of points within a row
+    x_span = (n_x - 1) * step_x
+    ymin = vy.min() - h
+    ymax = vy.max() + h
+    lo = np.empty(2 * n + 2)
+    hi = np.empty(2 * n + 2)
+    mlo = np.empty(2 * n + 2)
+    mhi = np.empty(2 * n + 2)
+    for l in range(n_y):
+        dy = l * step_y
+        # rows k with ymin < k row - dy < ymax
+        k0 = int(math.floor((ymin + dy) / row))
+        k1 = int(math.ceil((ymax + dy) / row))
+        for kr in range(k0, k1 + 1):
+            y = kr * row - dy
+            if y <= ymin or y >= ymax:
+                continue
+            m = _slice_intervals(vx, vy, y, radius, lo, hi)
+            m = _merge(lo, hi, m, mlo, mhi)
+            off = 1.5 * radius * (kr % 2)
+            for t in range(m):
+                a = mlo[t]
+                b = mhi[t]
+                # points c_x - dx in (a, b) with c_x = off + period * q, dx in [0, x_span]
+                q0 = int(math.ceil((a - off) / period))
+                q1 = int(math.floor((b + x_span - off) / period))
+                for q in range(q0, q1 + 1):
+                    cx = off + period * q
+                    k_lo = int(math.floor((cx - b) / step_x)) + 1
+                    k_hi = int(math.ceil((cx - a) / step_x)) - 1
+                    if k_lo < 0:
+                        k_lo = 0
+                    if k_hi > n_x - 1:
+                        k_hi = n_x - 1
+                    for k in range(k_lo, k_hi + 1):
+                        counts[l, k] += 1
+    return OK
+
+
+@njit(cache=True)
+def active_centers(vx, vy, radius, dx, dy, out):
+    """Lattice centres whose hexagon meets the defect shifted by ``(dx, dy)``.
+
+    ``vx, vy`` as in :func:`count_rotation`.  Writes the centres in the lattice frame
+    (hexagon centre coordinates, before undoing the pose) into ``out`` ((k_max, 2)) and
+    returns their number, or ``-1`` when ``out`` is too small.
+    """
+    n = vx.shape[0]
+    h = 0.5 * _SQRT3 * radius
+    row = 0.5 * _SQRT3 * radius
+    period = 3.0 * radius
+    ymin = vy.min() - h
+    ymax = vy.max() + h
+    lo = np.empty(2 * n + 2)
+    hi = np.empty(2 * n + 2)
+    mlo = np.empty(2 * n + 2)
+    mhi = np.empty(2 * n + 2)
+    cnt = 0
+    k0 = int(math.floor((ymin + dy) / row))
+    k1 = int(math.ceil((ymax + dy) / row))
+    for kr in range(k0, k1 + 1):
+        y = kr * row - dy
+        if y <= ymin or y >= ymax:
+            continue
+        m = _slice_intervals(vx, vy, y, radius, lo, hi)
+        m = _merge(lo, hi, m, mlo, mhi)
+        off = 1.5 * radius * (kr % 2)
+        for t in range(m):
+            a = mlo[t]
+            b = mhi[t]
+            # c_x - dx in (a, b)
+            q0 = int(math.ceil((a + dx - off) / period))
+            q1 = int(math.floor((b + dx - off) / period))
+            for q in range(q0, q1 + 1):
+                cx = off + period * q
+                if cx - dx > a and cx - dx < b:
+                    if cnt >= out.shape[0]:
+                        return -1
+                    out[cnt, 0] = cx
+                    out[cnt, 1] = kr * row
+                    cnt += 1
+    return cnt

@@ -1,0 +1,638 @@
+"""Minimum-patch placement: hexagonal-tessellation search (thesis 3.1.2, Algorithm 1).
+
+``place_patches(defect, outline)`` covers one defect polygon with the fewest circles of
+radius R (3.1a) that meet the constraints (3.1b), in panel coordinates [m] (2.4).
+
+Two methods, selectable for comparison on the same defects:
+
+``"hex"``
+    The thesis's Algorithm 1 as it is: the defect (centroid at the origin) is shifted and
+    rotated against a tessellation of hexagons of side R over the pose grid of 3.1.2 (by
+    default 1 mm x 1 mm x pi/36 over 2R x sqrt(3)R x pi/3: 9360 poses); each pose needs the
+    hexagons it touches with positive area, and the pose with the fewest, among those that
+    meet the constraints, wins.  Exhaustive over the grid, so the count is the global minimum
+    on that grid (3.1.2), and anytime: with a time budget it returns the best found so far
+    (3.1.3).  Instead of the thesis's intersection/difference loop over hexagons, every pose's
+    count comes from one vectorised pass per rotation (see ``_placement_kernels``); it is the
+    same count, exactly.
+``"reduce"`` (default, beyond the thesis)
+    First the exact one-circle test (the defect's minimum enclosing circle has radius <= R)
+    settles the ~85 % of defects that one patch covers (3.1).  For the rest the lattice search
+    runs as above; its count is an upper bound, since a circle covers more than its hexagon.
+    Then patches whose removal leaves the defect covered are dropped (on the best few lattice
+    poses), and a continuous local refinement (pattern search on the centres, minimising the
+    uncovered area under the overlap and on-panel constraints) tries to remove one more,
+    repeatedly.  It never returns more patches than the lattice optimum, and every result is
+    checked for coverage and constraints exactly with shapely.
+
+Coverage is checked with shapely on regular 96-gons inscribed in the circles: an inscribed
+polygon lies inside its circle, so "the polygons cover the defect" implies "the circles do"
+(``covered`` is a proof, never an approximation from outside).  The polygon vertices are
+aligned with the hexagon vertices of the pose, so a lattice covering is certified as such.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from linesim.config.placement import PlacementConfig
+from linesim.optimize import _placement_kernels as _k
+
+__all__ = ["Placement", "place_patches", "lattice_counts", "lattice_centers", "check_constraints"]
+
+#: Vertices of the inscribed polygon that stands for a patch circle in exact checks (a
+#: multiple of 6 so that it contains the hexagon of its lattice pose).  Its area is
+#: 99.93 % of the circle's; the solid-wood fractions are measured on it.
+CIRCLE_VERTICES = 96
+
+#: Coverage tolerance [m]: ``covered`` proves that disks of radius R + COVER_TOL cover the
+#: defect.  Without it, exact predicates fail on rounding: in a lattice covering three
+#: circles pass exactly through every inner hexagon vertex, so the union is only tight there
+#: and slivers of 1e-32 m^2 appear.  1 nm is six orders below the positioning accuracy (1 mm).
+COVER_TOL = 1e-9
+
+#: Uncovered area [m^2] below which the refinement asks shapely whether coverage is exact.
+_AREA_EPS = 1e-14
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Result of :func:`place_patches` for one defect.
+
+    Attributes
+    ----------
+    centers : (count, 2) float array
+        Patch centres [m], panel coordinates.
+    count : int
+        Number of patches.
+    pose : (dx, dy, phi)
+        Pose of the defect against the tessellation [m, m, rad] that the result comes from
+        (for ``"reduce"`` the lattice pose before refinement; (0, 0, 0) when the one-circle
+        test settled the defect).
+    evaluated : int
+        Poses of the grid whose count was evaluated.
+    covered : bool
+        The circles provably cover the defect (exact shapely check).
+    feasible : bool
+        The placement meets every constraint (3.1b) including the maximum count; False when
+        no pose does (the panel is then rejected, 3.1.3).
+    reason : str or None
+        Why the placement is infeasible (None when feasible).
+    stopped_early : bool
+        The time budget ran out before the grid was exhausted.
+    method : str
+        ``"hex"`` or ``"reduce"``.
+    lattice_count : int
+        Count of the lattice optimum (hex method) on the evaluated poses; 1 when the
+        one-circle test settled the defect.
+    solid_fractions : (count,) float array
+        Fraction of each patch's area on solid wood (3.1b).
+    """
+
+    centers: np.ndarray
+    count: int
+    pose: tuple[float, float, float]
+    evaluated: int
+    covered: bool
+    feasible: bool
+    reason: str | None
+    stopped_early: bool
+    method: str
+    lattice_count: int = 0
+    solid_fractions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+# ----------------------------------------------------------------------------------------
+# Geometry helpers
+
+
+def _ring(defect: Polygon) -> np.ndarray:
+    """Exterior vertices of ``defect`` without the closing repeat, (n, 2)."""
+    xy = shapely.get_coordinates(defect.exterior)
+    return np.ascontiguousarray(xy[:-1], dtype=np.float64)
+
+
+def _rot(phi: float) -> np.ndarray:
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def circle_polygons(centers: np.ndarray, radius: float, phase: float = 0.0) -> np.ndarray:
+    """Regular ``CIRCLE_VERTICES``-gons inscribed in the circles (array of shapely Polygons)."""
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    a = phase + np.arange(CIRCLE_VERTICES) * (2.0 * math.pi / CIRCLE_VERTICES)
+    ring = np.c_[np.cos(a), np.sin(a)] * radius
+    rings = centers[:, None, :] + ring[None, :, :]
+    return shapely.polygons(rings)
+
+
+def _lens_area(d: np.ndarray, radius: float) -> np.ndarray:
+    """Area [m^2] of the intersection of two circles of radius R at centre distance d."""
+    d = np.minimum(np.asarray(d, dtype=float), 2.0 * radius)
+    u = d / (2.0 * radius)
+    return 2.0 * radius**2 * np.arccos(u) - 0.5 * d * np.sqrt(np.maximum(4 * radius**2 - d**2, 0))
+
+
+def _pair_distances(centers: np.ndarray) -> np.ndarray:
+    if len(centers) < 2:
+        return np.zeros(0)
+    i, j = np.triu_indices(len(centers), 1)
+    return np.hypot(*(centers[i] - centers[j]).T)
+
+
+def check_constraints(
+    centers: np.ndarray,
+    defect: Polygon,
+    outline: Polygon,
+    cfg: PlacementConfig,
+    *,
+    phase: float = 0.0,
+    wood: Polygon | None = None,
+) -> tuple[bool, str | None, np.ndarray]:
+    """Check the constraints (3.1b) of a patch set; returns ``(ok, reason, solid_fractions)``.
+
+    The constraints, each a field of :class:`PlacementConfig`: at most ``max_patches``
+    patches; every centre on the panel (``centers_on_panel``); no two patches overlapping by
+    more than ``max_overlap_fraction`` of a patch area; every patch with at least
+    ``min_solid_fraction`` of its area on solid wood: inside the outline, outside the defect
+    and outside the other patches of the same defect.
+    """
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    n = len(centers)
+    r = cfg.radius
+    if n > cfg.max_patches:
+        return False, f"needs {n} patches, more than max_patches={cfg.max_patches}", np.zeros(n)
+    if cfg.centers_on_panel and n:
+        on = shapely.intersects_xy(outline, centers[:, 0], centers[:, 1])
+        if not on.all():
+            k = int(np.flatnonzero(~on)[0])
+            return False, f"patch {k} centre {tuple(centers[k].round(4))} is off the panel", np.zeros(n)
+    if n > 1:
+        frac = _lens_area(_pair_distances(centers), r) / (math.pi * r**2)
+        worst = float(frac.max())
+        if worst > cfg.max_overlap_fraction:
+            return (
+                False,
+                f"two patches overlap by {worst:.4f} of a patch area, more than "
+                f"max_overlap_fraction={cfg.max_overlap_fraction:.4f}",
+                np.zeros(n),
+            )
+    circles = circle_polygons(centers, r, phase)
+    area = shapely.area(circles)
+    if wood is None:
+        wood = shapely.difference(outline, defect)
+    on_wood = shapely.intersection(circles, wood)
+    if n > 1 and cfg.min_solid_fraction > 0:
+        # A patch whose six lattice neighbours are all patches has no solid wood left: the
+        # parts of its circle outside its hexagon lie inside the neighbours' circles.
+        d = np.hypot(*(centers[:, None, :] - centers[None, :, :]).transpose(2, 0, 1))
+        near = (d < math.sqrt(3.0) * r * (1 + 1e-6)) & (d > 0)
+        if (near.sum(axis=1) >= 6).any():
+            k = int(np.flatnonzero(near.sum(axis=1) >= 6)[0])
+            return False, f"patch {k} is surrounded by patches (no solid wood)", np.zeros(n)
+        others = np.array(
+            [shapely.union_all(np.delete(circles, i)) for i in range(n)], dtype=object
+        )
+        on_wood = shapely.difference(on_wood, others)
+    solid = shapely.area(on_wood) / area
+    if n and solid.min() < cfg.min_solid_fraction:
+        k = int(np.argmin(solid))
+        return (
+            False,
+            f"patch {k} has {solid[k]:.1%} of its area on solid wood, less than "
+            f"min_solid_fraction={cfg.min_solid_fraction:.1%}",
+            solid,
+        )
+    return True, None, solid
+
+
+def _covers(centers: np.ndarray, defect: Polygon, radius: float, phase: float) -> bool:
+    if len(centers) == 0:
+        return False
+    polys = circle_polygons(centers, radius + COVER_TOL, phase)
+    return bool(shapely.covers(shapely.union_all(polys), defect))
+
+
+# ----------------------------------------------------------------------------------------
+# The lattice search (Algorithm 1)
+
+
+@dataclass(frozen=True)
+class _Search:
+    counts: np.ndarray  # (n_phi, n_y, n_x) int64, -1 where not evaluated
+    rings: list[np.ndarray]  # rotated, centred defect per evaluated rotation
+    centroid: np.ndarray
+    evaluated: int
+    stopped_early: bool
+
+
+def _search(defect: Polygon, cfg: PlacementConfig, deadline: float | None) -> _Search:
+    n_phi, n_y, n_x = cfg.grid_shape
+    ring = _ring(defect)
+    # Algorithm 1 line 5: move the centroid of the defect to the origin.
+    g = np.array(defect.centroid.coords[0])
+    base = ring - g
+    counts = np.full((n_phi, n_y, n_x), -1, dtype=np.int64)
+    rings: list[np.ndarray] = []
+    stopped = False
+    for i in range(n_phi):
+        if i > 0 and deadline is not None and time.perf_counter() > deadline:
+            stopped = True
+            break
+        v = base @ _rot(i * cfg.step_phi).T
+        vx = np.ascontiguousarray(v[:, 0])
+        vy = np.ascontiguousarray(v[:, 1])
+        status = _k.count_rotation(
+            vx, vy, cfg.radius, cfg.step_x, n_x, cfg.step_y, n_y, counts[i]
+        )
+        if status != _k.OK:
+            raise ValueError(
+                {
+                    _k.ERR_TOO_FEW_VERTICES: f"defect has {len(ring)} vertices; expected >= 3",
+                    _k.ERR_NOT_FINITE: "defect has non-finite vertex coordinates",
+                }.get(status, f"placement kernel failed with status {status}")
+            )
+        rings.append(v)
+    done = len(rings)
+    return _Search(counts, rings, g, done * n_y * n_x, stopped)
+
+
+def lattice_counts(defect: Polygon, config: PlacementConfig | None = None) -> np.ndarray:
+    """Hexagon count of every pose of the grid, shape ``config.grid_shape`` = (phi, dy, dx)."""
+    cfg = config or PlacementConfig()
+    _validate_defect(defect)
+    return _search(defect, cfg, None).counts
+
+
+def _pose_centers(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -> np.ndarray:
+    """Panel-coordinate centres of the hexagons of pose ``idx`` = (i_phi, i_y, i_x)."""
+    i, l, k = idx
+    v = s.rings[i]
+    dx, dy, phi = k * cfg.step_x, l * cfg.step_y, i * cfg.step_phi
+    out = np.empty((max(int(s.counts[i, l, k]), 1) + 4, 2))
+    n = _k.active_centers(
+        np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), cfg.radius, dx, dy, out
+    )
+    if n < 0:  # pragma: no cover - the kernels agree by construction
+        raise RuntimeError("active_centers disagrees with count_rotation")
+    c = out[:n]
+    # undo the pose: panel point p = Rot(-phi) (c - t) + centroid
+    return (c - [dx, dy]) @ _rot(-phi).T + s.centroid
+
+
+def lattice_centers(
+    defect: Polygon, pose: tuple[float, float, float], config: PlacementConfig | None = None
+) -> np.ndarray:
+    """Centres [m, panel coords] of the hexagons that the defect at ``pose`` touches."""
+    cfg = config or PlacementConfig()
+    dx, dy, phi = pose
+    g = np.array(defect.centroid.coords[0])
+    v = (_ring(defect) - g) @ _rot(phi).T
+    out = np.empty((4096, 2))
+    n = _k.active_centers(
+        np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), cfg.radius, dx, dy, out
+    )
+    if n < 0:
+        raise ValueError("defect needs more than 4096 hexagons; expected a defect of a panel")
+    return (out[:n] - [dx, dy]) @ _rot(-phi).T + g
+
+
+@dataclass
+class _Best:
+    centers: np.ndarray
+    idx: tuple[int, int, int]
+    feasible: bool
+    reason: str | None
+    solid: np.ndarray
+
+
+def _best_lattice(
+    s: _Search, defect: Polygon, outline: Polygon, cfg: PlacementConfig, deadline: float | None,
+    wood: Polygon,
+) -> tuple[_Best, bool, list[tuple[int, int, int]]]:
+    """Fewest-hexagon pose that meets the constraints (Algorithm 1 lines 40-47).
+
+    Poses are taken in ascending count (ties in grid order), so the first that meets the
+    constraints is the constrained optimum on the evaluated grid.  Returns the best, whether
+    the deadline stopped the constraint checks, and the feasible poses of the optimal count
+    (up to ``reduce_candidates``) for the reduction.
+    """
+    flat = s.counts.reshape(-1)
+    valid = np.flatnonzero(flat >= 0)
+    order = valid[np.argsort(flat[valid], kind="stable")]
+    shape = s.counts.shape
+    first = tuple(int(a) for a in np.unravel_index(order[0], shape))
+    best: _Best | None = None
+    first_reason: str | None = None
+    stopped = False
+    pool: list[tuple[int, int, int]] = []
+    seen: set[bytes] = set()
+    for j, f in enumerate(order):
+        cnt = int(flat[f])
+        if best is not None and cnt > int(flat[np.ravel_multi_index(best.idx, shape)]):
+            break
+        if cnt > cfg.max_patches:
+            if first_reason is None:
+                first_reason = f"needs {cnt} patches, more than max_patches={cfg.max_patches}"
+            break
+        if j > 0 and deadline is not None and time.perf_counter() > deadline:
+            stopped = True
+            break
+        idx = tuple(int(a) for a in np.unravel_index(f, shape))
+        c = _pose_centers(s, cfg, idx)
+        key = np.round(np.sort(c.view(np.complex128).ravel()).view(np.float64), 6).tobytes()
+        if key in seen:  # the same patch set as an already checked pose
+            continue
+        seen.add(key)
+        ok, why, solid = check_constraints(c, defect, outline, cfg, phase=-idx[0] * cfg.step_phi,
+                                           wood=wood)
+        if first_reason is None and not ok:
+            first_reason = why
+        if ok:
+            if best is None:
+                best = _Best(c, idx, True, None, solid)
+            pool.append(idx)
+            if len(pool) >= cfg.reduce_candidates:
+                break
+    if best is None:
+        c = _pose_centers(s, cfg, first)
+        reason = first_reason or "no pose meets the constraints"
+        if stopped:
+            reason = f"time budget exhausted before a feasible pose was found ({reason})"
+        elif int(flat[order[0]]) <= cfg.max_patches:
+            reason = f"no pose of the grid meets the constraints; at the best pose: {reason}"
+        best = _Best(c, first, False, reason, np.zeros(len(c)))
+    return best, stopped, pool
+
+
+# ----------------------------------------------------------------------------------------
+# Reduction beyond the thesis
+
+
+def _drop_redundant(
+    centers: np.ndarray, defect: Polygon, radius: float, phase: float
+) -> np.ndarray:
+    """Greedily drop circles whose removal leaves the defect covered (least useful first)."""
+    c = centers.copy()
+    if len(c) <= 1:
+        return c
+    circles = circle_polygons(c, radius + COVER_TOL, phase)
+    # the defect area that only circle i covers: drop the least useful first
+    unique = np.array(
+        [
+            shapely.area(
+                shapely.difference(
+                    shapely.intersection(circles[i], defect),
+                    shapely.union_all(np.delete(circles, i)),
+                )
+            )
+            for i in range(len(c))
+        ]
+    )
+    keep = np.ones(len(c), dtype=bool)
+    for i in np.argsort(unique, kind="stable"):
+        keep[i] = False
+        if keep.any() and shapely.covers(shapely.union_all(circles[keep]), defect):
+            continue
+        keep[i] = True
+    return c[keep]
+
+
+def _refine(
+    centers: np.ndarray,
+    defect: Polygon,
+    outline: Polygon,
+    cfg: PlacementConfig,
+    budget: int,
+    deadline: float | None,
+) -> tuple[np.ndarray | None, int]:
+    """Pattern search for a covering with the given centres moved (continuous refinement).
+
+    Minimises the uncovered defect area plus the overlap beyond ``max_overlap_fraction`` and
+    the distance of off-panel centres; returns the centres once they cover the defect (or
+    None) and the evaluations used.
+    """
+    r = cfg.radius
+    lens_max = cfg.max_overlap_fraction * math.pi * r**2
+    prep = shapely.prepare
+    prep(defect)
+
+    def f(c: np.ndarray) -> float:
+        u = shapely.difference(defect, shapely.union_all(circle_polygons(c, r + COVER_TOL)))
+        val = u.area
+        if len(c) > 1:
+            val += float(np.maximum(_lens_area(_pair_distances(c), r) - lens_max, 0).sum())
+        if cfg.centers_on_panel:
+            on = shapely.intersects_xy(outline, c[:, 0], c[:, 1])
+            if not on.all():
+                pts = shapely.points(c[~on])
+                val += float(shapely.distance(outline, pts).sum()) * r
+        return val
+
+    c = centers.copy()
+    fc = f(c)
+    used = 1
+    step = r / 3.0
+    dirs = np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [-1, -1], [1, -1], [-1, 1]]) / [
+        1,
+        1,
+        1,
+        1,
+        math.sqrt(2),
+        math.sqrt(2),
+        math.sqrt(2),
+        math.sqrt(2),
+    ]
+    while used < budget and step > r / 300:
+        if fc <= _AREA_EPS and _covers(c, defect, r, 0.0):
+            return c, used
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        improved = False
+        for j in range(len(c)):
+            for d in dirs:
+                trial = c.copy()
+                trial[j] += step * d
+                ft = f(trial)
+                used += 1
+                if ft < fc:
+                    c, fc, improved = trial, ft, True
+                    break
+                if used >= budget:
+                    break
+            if used >= budget:
+                break
+        if not improved:
+            step *= 0.5
+    if fc <= _AREA_EPS and _covers(c, defect, r, 0.0):
+        return c, used
+    return None, used
+
+
+# ----------------------------------------------------------------------------------------
+# Public entry point
+
+
+def _validate_defect(defect: Polygon) -> None:
+    if not isinstance(defect, Polygon):
+        raise ValueError(f"defect must be a shapely Polygon, got {type(defect).__name__}")
+    if defect.is_empty or defect.area <= 0:
+        raise ValueError(f"defect must have positive area, got {defect.area!r} m^2")
+    if len(defect.interiors):
+        raise ValueError(
+            f"defect must be one contour without holes, got {len(defect.interiors)} hole(s)"
+        )
+    xy = shapely.get_coordinates(defect)
+    if not np.isfinite(xy).all():
+        raise ValueError("defect has non-finite vertex coordinates (NaN or inf)")
+
+
+def place_patches(
+    defect: Polygon,
+    outline: Polygon,
+    *,
+    radius: float | None = None,
+    method: str | None = None,
+    time_budget: float | None = None,
+    config: PlacementConfig | None = None,
+    **overrides: object,
+) -> Placement:
+    """Cover ``defect`` with the minimum number of patch circles (3.1, Algorithm 1).
+
+    Parameters
+    ----------
+    defect : shapely Polygon
+        One defect contour [m], panel coordinates; non-convex allowed, no holes.
+    outline : shapely Polygon
+        The panel outline [m], panel coordinates.
+    radius : float, optional
+        Patch radius R [m]; default ``config.radius`` = 0.015 (Symbols chapter).
+    method : {"reduce", "hex"}, optional
+        ``"hex"`` is the thesis's Algorithm 1; ``"reduce"`` (default) adds the one-circle
+        test, dropping redundant patches and continuous refinement.
+    time_budget : float, optional
+        Wall-clock limit [s]; the best placement found so far is returned and
+        ``stopped_early`` is set.  At least one rotation of the grid is always evaluated.
+    config : PlacementConfig, optional
+        Grid, constraints and method; keyword ``overrides`` replace its fields (validated),
+        e.g. ``min_solid_fraction=0.2``.
+
+    Returns
+    -------
+    Placement
+    """
+    t0 = time.perf_counter()
+    base = config or PlacementConfig()
+    upd = dict(overrides)
+    if radius is not None:
+        upd["radius"] = radius
+    if method is not None:
+        upd["method"] = method
+    if time_budget is not None:
+        upd["time_budget"] = time_budget
+    cfg = PlacementConfig(**{**base.model_dump(), **upd}) if upd else base
+    _validate_defect(defect)
+    if not isinstance(outline, Polygon) or outline.is_empty:
+        raise ValueError(f"outline must be a non-empty shapely Polygon, got {outline!r}")
+    deadline = None if cfg.time_budget is None else t0 + cfg.time_budget
+    r = cfg.radius
+    wood = shapely.difference(outline, defect)
+
+    if cfg.method == "reduce":
+        # 3.1: ~85 % of the defects fit one patch.  Exact test: minimum enclosing circle.
+        if shapely.minimum_bounding_radius(defect) <= r:
+            centre = np.array(shapely.minimum_bounding_circle(defect).centroid.coords)
+            ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
+            # Exact: a polygon lies in a disk iff all its vertices do.
+            inside = bool((np.hypot(*(_ring(defect) - centre[0]).T) <= r).all())
+            if ok and inside:
+                return Placement(
+                    centers=centre, count=1, pose=(0.0, 0.0, 0.0), evaluated=0,
+                    covered=True, feasible=True, reason=None, stopped_early=False,
+                    method="reduce", lattice_count=1, solid_fractions=solid,
+                )
+
+    s = _search(defect, cfg, deadline)
+    best, stopped_checks, pool = _best_lattice(s, defect, outline, cfg, deadline, wood)
+    lattice_n = len(best.centers)
+    pose = (best.idx[2] * cfg.step_x, best.idx[1] * cfg.step_y, best.idx[0] * cfg.step_phi)
+    phase = -best.idx[0] * cfg.step_phi
+    centers, feasible, reason, solid = best.centers, best.feasible, best.reason, best.solid
+    stopped = s.stopped_early or stopped_checks
+
+    if cfg.method == "reduce" and feasible:
+        # Drop redundant circles on the best lattice poses (never more patches).
+        for idx in pool:
+            if deadline is not None and time.perf_counter() > deadline:
+                stopped = True
+                break
+            ph = -idx[0] * cfg.step_phi
+            c = _drop_redundant(_pose_centers(s, cfg, idx), defect, r, ph)
+            if len(c) < len(centers):
+                ok, _, sol = check_constraints(c, defect, outline, cfg, phase=ph, wood=wood)
+                if ok:
+                    centers, solid, phase = c, sol, ph
+                    pose = (idx[2] * cfg.step_x, idx[1] * cfg.step_y, idx[0] * cfg.step_phi)
+        # Continuous refinement: try to do with one patch fewer, repeatedly.
+        budget = cfg.refine_evaluations
+        while len(centers) >= 3 and budget > 0:
+            if deadline is not None and time.perf_counter() > deadline:
+                stopped = True
+                break
+            found = None
+            circles = circle_polygons(centers, r, phase)
+            unique = [
+                shapely.area(
+                    shapely.difference(
+                        shapely.intersection(circles[i], defect),
+                        shapely.union_all(np.delete(circles, i)),
+                    )
+                )
+                for i in range(len(centers))
+            ]
+            for i in np.argsort(unique)[:2]:
+                c, used = _refine(np.delete(centers, i, axis=0), defect, outline, cfg,
+                                  budget, deadline)
+                budget -= used
+                if c is not None:
+                    ok, _, sol = check_constraints(c, defect, outline, cfg, phase=0.0, wood=wood)
+                    if ok:
+                        found = (c, sol)
+                        break
+                if budget <= 0:
+                    break
+            if found is None:
+                break
+            centers, solid = found
+            phase = 0.0
+
+    covered = _covers(centers, defect, r, phase)
+    if feasible and not covered:  # pragma: no cover - guarded by construction
+        feasible, reason = False, "the patches do not provably cover the defect"
+    return Placement(
+        centers=np.asarray(centers, dtype=float).reshape(-1, 2),
+        count=len(centers),
+        pose=pose,
+        evaluated=s.evaluated,
+        covered=covered,
+        feasible=feasible,
+        reason=reason,
+        stopped_early=stopped,
+        method=cfg.method,
+        lattice_count=lattice_n,
+        solid_fractions=np.asarray(solid, dtype=float),
+    )
+
+
+def place_side(
+    defects: Sequence[Polygon], outline: Polygon, config: PlacementConfig | None = None
+) -> list[Placement]:
+    """:func:`place_patches` for every defect of one panel side."""
+    return [place_patches(d, outline, config=config) for d in defects]
