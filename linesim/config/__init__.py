@@ -10,3 +10,6 @@ from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
 from linesim.config.placement import PlacementConfig  # noqa: E402,F401
+from linesim.config.panels import PanelGeneratorConfig  # noqa: E402,F401
+
+__all__ += ["PlacementConfig", "PanelGeneratorConfig"]

@@ -2,3 +2,4 @@
 planning (3.2) and the processing program."""
 
 from linesim.optimize.placement import Placement, place_patches  # noqa: E402,F401
+from linesim.optimize.sanity import sanity_check  # noqa: E402,F401

@@ -233,11 +233,13 @@ class _Search:
     stopped_early: bool
 
 
-def _search(defect: Polygon, cfg: PlacementConfig, deadline: float | None) -> _Search:
+def _search(
+    defect: Polygon, cfg: PlacementConfig, deadline: float | None, origin=None
+) -> _Search:
     n_phi, n_y, n_x = cfg.grid_shape
     ring = _ring(defect)
     # Algorithm 1 line 5: move the centroid of the defect to the origin.
-    g = np.array(defect.centroid.coords[0])
+    g = np.array(defect.centroid.coords[0] if origin is None else origin, dtype=float)
     base = ring - g
     counts = np.full((n_phi, n_y, n_x), -1, dtype=np.int64)
     rings: list[np.ndarray] = []
@@ -264,11 +266,21 @@ def _search(defect: Polygon, cfg: PlacementConfig, deadline: float | None) -> _S
     return _Search(counts, rings, g, done * n_y * n_x, stopped)
 
 
-def lattice_counts(defect: Polygon, config: PlacementConfig | None = None) -> np.ndarray:
-    """Hexagon count of every pose of the grid, shape ``config.grid_shape`` = (phi, dy, dx)."""
+def lattice_counts(
+    defect: Polygon,
+    config: PlacementConfig | None = None,
+    *,
+    origin: tuple[float, float] | None = None,
+) -> np.ndarray:
+    """Hexagon count of every pose of the grid, shape ``config.grid_shape`` = (phi, dy, dx).
+
+    ``origin`` [m] is the point of the defect put at a lattice point and rotated about
+    (default its centroid, Algorithm 1 line 5); two defects searched about the same origin
+    see exactly the same poses.
+    """
     cfg = config or PlacementConfig()
     _validate_defect(defect)
-    return _search(defect, cfg, None).counts
+    return _search(defect, cfg, None, origin).counts
 
 
 def _pose_centers(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -> np.ndarray:
@@ -288,12 +300,16 @@ def _pose_centers(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -
 
 
 def lattice_centers(
-    defect: Polygon, pose: tuple[float, float, float], config: PlacementConfig | None = None
+    defect: Polygon,
+    pose: tuple[float, float, float],
+    config: PlacementConfig | None = None,
+    *,
+    origin: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """Centres [m, panel coords] of the hexagons that the defect at ``pose`` touches."""
     cfg = config or PlacementConfig()
     dx, dy, phi = pose
-    g = np.array(defect.centroid.coords[0])
+    g = np.array(defect.centroid.coords[0] if origin is None else origin, dtype=float)
     v = (_ring(defect) - g) @ _rot(phi).T
     out = np.empty((4096, 2))
     n = _k.active_centers(

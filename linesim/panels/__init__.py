@@ -8,5 +8,28 @@ from linesim.panels.model import (
     SideName,
     rectangle_outline,
 )
+from linesim.panels.generate import PanelGenerator, generate_panels  # noqa: E402
+from linesim.panels.io import (  # noqa: E402
+    PanelDataError,
+    PanelDataWarning,
+    read_geojson,
+    read_jsonl,
+    side_from_geojson,
+    side_to_geojson,
+    write_geojson,
+    write_jsonl,
+)
 
 __all__ = ["SIDES", "Defect", "DefectKind", "Panel", "SideName", "rectangle_outline"]
+__all__ += [
+    "PanelGenerator",
+    "generate_panels",
+    "PanelDataError",
+    "PanelDataWarning",
+    "read_geojson",
+    "read_jsonl",
+    "side_from_geojson",
+    "side_to_geojson",
+    "write_geojson",
+    "write_jsonl",
+]

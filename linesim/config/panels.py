@@ -1,0 +1,105 @@
+"""Parameters of the synthetic panel generator (thesis 2.1, 2.4, 3.1).
+
+Where 2.1 gives a range the default is that range; shares that the thesis does not give
+(how common each length and defect kind is, how often the ends are stepped, how often the
+detectors duplicate a defect) are stated assumptions, marked as such.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
+
+from linesim.config._base import Model
+from linesim.config.placement import PATCH_RADIUS
+
+
+def _weights_ok(w: dict[str, float] | tuple[float, ...], name: str) -> None:
+    vals = list(w.values()) if isinstance(w, dict) else list(w)
+    if any(v < 0 for v in vals) or sum(vals) <= 0:
+        raise ValueError(f"{name}: expected non-negative weights with a positive sum, got {w}")
+
+
+class PanelGeneratorConfig(Model):
+    """Distribution of the synthetic panels and their defects."""
+
+    # 2.1: "The panels' length ranges between 1.015 m to 3.015 m in half meter steps".
+    lengths: tuple[float, ...] = (1.015, 1.515, 2.015, 2.515, 3.015)
+    # ASSUMPTION: relative frequency of each length; 2.1: "the 2m-panel being the most common".
+    length_weights: tuple[float, ...] = (0.1, 0.15, 0.5, 0.15, 0.1)
+    # 2.1: "between 0.510 m to 0.520 m wide and 0.021 m to 0.026 m thick".
+    width_range: tuple[float, float] = (0.510, 0.520)
+    thickness_range: tuple[float, float] = (0.021, 0.026)
+    # 2.1: mass 4 to 20 kg "depending on the dimensions, the type of wood and the humidity".
+    # The mass is volume times a density drawn from this range [kg/m^3]; 370..490 maps the
+    # smallest panel (1.015 x 0.510 x 0.021 m) to 4.0 kg and the largest to 20 kg.
+    density_range: tuple[float, float] = (370.0, 490.0)
+    mass_range: tuple[float, float] = (4.0, 20.0)
+    # 2.4, Figure 2.5: panels are laths glued lengthwise; their ends may be stepped.
+    # ASSUMPTION: 4 laths (Figure 2.5), 30 % of panels stepped, steps up to 10 mm.
+    laths: int = Field(4, ge=1, le=20)
+    stepped_share: float = Field(0.3, ge=0, le=1)
+    step_max: float = Field(0.010, ge=0, le=0.1, description="[m]")
+    # 2.1: "The number of defects per square meter, per panel side is approximately seven,
+    # but frequently goes up to twenty."  Per side the density is lognormal with this median
+    # and sigma, capped at density_max; the count is Poisson(density * area).
+    density_median: float = Field(6.2, gt=0, description="defects per m^2 per side (median)")
+    density_sigma: float = Field(0.5, ge=0)
+    density_max: float = Field(20.0, gt=0)
+    # 2.1: "mainly loose dead knots ... and lack of material, but also resin galls, blue
+    # stain, embedded bark and rot".  ASSUMPTION: these shares.
+    kind_weights: dict[str, float] = Field(
+        default_factory=lambda: {
+            "loose_dead_knot": 0.55,
+            "lack_of_material": 0.2,
+            "resin_gall": 0.08,
+            "blue_stain": 0.07,
+            "embedded_bark": 0.06,
+            "rot": 0.04,
+        }
+    )
+    # 3.1: "approximately 85% of all wood defects [are patched] using merely one patch ...
+    # Some defects are even too big for patching".  The size class of a defect: one patch
+    # (minimum enclosing radius in single_radius x R), a few patches (few_radius x R), or too
+    # big (big_radius x R).  ASSUMPTION: 2 % too big, the rest "a few".
+    patch_radius: float = Field(PATCH_RADIUS, gt=0)
+    single_share: float = Field(0.85, ge=0, le=1)
+    big_share: float = Field(0.02, ge=0, le=1)
+    single_radius: tuple[float, float] = (0.3, 0.95)
+    few_radius: tuple[float, float] = (1.05, 2.2)
+    big_radius: tuple[float, float] = (3.5, 6.0)
+    # Irregular non-convex shapes "as a scanner's defect detection gives them": a radial
+    # function with random harmonics, elongated along the grain (x), tens to hundreds of
+    # vertices.  ASSUMPTION: these ranges.
+    vertices: tuple[int, int] = (12, 120)
+    roughness: float = Field(0.25, ge=0, lt=0.6, description="relative harmonic amplitude")
+    elongation: tuple[float, float] = (1.0, 2.5)
+    # 3.1.4: the detectors "might yield overlapping defect polygons".  ASSUMPTION: 5 % of the
+    # defects come with a duplicate detection, shifted by up to 30 % of their size.
+    duplicate_share: float = Field(0.05, ge=0, le=1)
+    duplicate_shift: float = Field(0.3, ge=0, le=1)
+    # Defects stay this far inside the outline [m] (a defect reaching over the edge is cut).
+    edge_margin: float = Field(0.002, ge=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> PanelGeneratorConfig:
+        if len(self.lengths) != len(self.length_weights):
+            raise ValueError(
+                f"length_weights: expected {len(self.lengths)} weights (one per length), "
+                f"got {len(self.length_weights)}"
+            )
+        _weights_ok(self.length_weights, "length_weights")
+        _weights_ok(self.kind_weights, "kind_weights")
+        for name in (
+            "width_range", "thickness_range", "density_range", "mass_range",
+            "single_radius", "few_radius", "big_radius", "vertices", "elongation",
+        ):
+            lo, hi = getattr(self, name)
+            if not 0 < lo <= hi:
+                raise ValueError(f"{name}: expected 0 < low <= high, got ({lo}, {hi})")
+        if self.single_share + self.big_share > 1:
+            raise ValueError(
+                f"single_share + big_share = {self.single_share + self.big_share}; expected <= 1"
+            )
+        if self.vertices[0] < 3:
+            raise ValueError(f"vertices: expected at least 3, got {self.vertices[0]}")
+        return self

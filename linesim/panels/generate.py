@@ -1,0 +1,198 @@
+"""Seeded synthetic panels and defects (thesis 2.1, 2.4, 3.1, 3.1.4).
+
+The defaults (``linesim.config.PanelGeneratorConfig``) follow 2.1: lengths 1.015 to 3.015 m
+in half-metre steps with the 2 m panel the most common, widths 0.510 to 0.520 m, thickness
+0.021 to 0.026 m, mass 4 to 20 kg consistent with the size, about seven defects per square
+metre per side and frequently up to twenty.  Defects are irregular, non-convex contours of
+tens to hundreds of vertices, sized so that about 85 % fit one patch of radius 15 mm (3.1),
+most of the rest a few, and a small share too big to patch; some come with an overlapping
+duplicate detection (3.1.4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from linesim.config.panels import PanelGeneratorConfig
+from linesim.panels.model import SIDES, Defect, DefectKind, Panel, rectangle_outline
+
+__all__ = ["generate_panels", "random_defect_shape", "panel_outline", "PanelGenerator"]
+
+
+def random_defect_shape(
+    rng: np.random.Generator, n_vertices: int, roughness: float, elongation: float
+) -> np.ndarray:
+    """An irregular, generally non-convex, simple contour around the origin, (n, 2).
+
+    Star-shaped about the origin (vertices at increasing angles), so it is always simple:
+    the radius is ``1 + sum_k a_k cos(k theta + phase_k)`` (harmonics 2..6 with amplitudes
+    ``roughness / k``) with per-vertex noise, stretched by ``elongation`` along a direction
+    near the grain (x) and normalised later by the caller.
+    """
+    n = int(n_vertices)
+    theta = 2 * math.pi * (np.arange(n) + rng.uniform(-0.35, 0.35, n)) / n
+    theta.sort()
+    r = np.ones(n)
+    for k in range(2, 7):
+        r += rng.uniform(0, roughness) / k * np.cos(k * theta + rng.uniform(0, 2 * math.pi))
+    r *= 1 + rng.uniform(-0.3, 0.3, n) * roughness
+    r = np.maximum(r, 0.25)
+    xy = np.c_[elongation * r * np.cos(theta), r * np.sin(theta)]
+    a = rng.normal(0.0, 0.2)  # knots run roughly along the grain
+    c, s = math.cos(a), math.sin(a)
+    return xy @ np.array([[c, s], [-s, c]])
+
+
+def panel_outline(
+    length: float, width: float, rng: np.random.Generator, cfg: PanelGeneratorConfig
+) -> Polygon:
+    """The outline of a panel of ``cfg.laths`` laths glued lengthwise (2.4, Figure 2.5).
+
+    A share ``cfg.stepped_share`` of panels has stepped ends: each lath starts and ends up
+    to ``cfg.step_max`` early.  The origin stays at the bottom-left corner of the smallest
+    circumscribing rectangle (2.4), so the outline spans exactly [0, length] x [0, width].
+    """
+    if cfg.step_max == 0 or rng.random() >= cfg.stepped_share:
+        return rectangle_outline(length, width)
+    k = cfg.laths
+    start = rng.uniform(0, cfg.step_max, k)
+    end = length - rng.uniform(0, cfg.step_max, k)
+    start -= start.min()
+    end += length - end.max()
+    w = width / k
+    boxes = [shapely.box(start[i], i * w, end[i], (i + 1) * w) for i in range(k)]
+    out = shapely.union_all(boxes)
+    out = shapely.normalize(shapely.simplify(out, 0))
+    return shapely.Polygon(shapely.get_coordinates(out.exterior))
+
+
+class PanelGenerator:
+    """Draws panels one at a time from a seeded ``numpy.random.Generator``."""
+
+    def __init__(self, rng: np.random.Generator, params: PanelGeneratorConfig | None = None):
+        self.rng = rng
+        self.cfg = params or PanelGeneratorConfig()
+        known = {k.value for k in DefectKind}
+        bad = sorted(set(self.cfg.kind_weights) - known)
+        if bad:
+            raise ValueError(f"kind_weights: unknown defect kind(s) {bad}; known: {sorted(known)}")
+        self._kinds = [DefectKind(k) for k in self.cfg.kind_weights]
+        w = np.array(list(self.cfg.kind_weights.values()), dtype=float)
+        self._kind_p = w / w.sum()
+        lw = np.array(self.cfg.length_weights, dtype=float)
+        self._len_p = lw / lw.sum()
+
+    # -- one defect ------------------------------------------------------------------------
+    def size_class(self) -> str:
+        """"single", "few" or "big" with the configured shares."""
+        u = self.rng.random()
+        if u < self.cfg.single_share:
+            return "single"
+        if u < self.cfg.single_share + self.cfg.big_share:
+            return "big"
+        return "few"
+
+    def defect_polygon(self, size_class: str | None = None) -> Polygon:
+        """A defect contour around the origin whose minimum enclosing radius fits its class."""
+        cfg, rng = self.cfg, self.rng
+        cls = size_class or self.size_class()
+        lo, hi = {"single": cfg.single_radius, "few": cfg.few_radius, "big": cfg.big_radius}[cls]
+        n = int(rng.integers(cfg.vertices[0], cfg.vertices[1] + 1))
+        xy = random_defect_shape(rng, n, cfg.roughness, rng.uniform(*cfg.elongation))
+        poly = Polygon(xy)
+        target = rng.uniform(lo, hi) * cfg.patch_radius
+        scale = target / shapely.minimum_bounding_radius(poly)
+        centre = np.array(shapely.minimum_bounding_circle(poly).centroid.coords[0])
+        return Polygon((xy - centre) * scale)
+
+    def _place(self, shape: Polygon, outline: Polygon, length: float, width: float):
+        """Shift ``shape`` to a random spot inside ``outline`` (None after 50 misses)."""
+        x0, y0, x1, y1 = shape.bounds
+        m = self.cfg.edge_margin
+        inner = shapely.buffer(outline, -m) if m > 0 else outline
+        for _ in range(50):
+            if x1 - x0 + 2 * m >= length or y1 - y0 + 2 * m >= width:
+                return None
+            dx = self.rng.uniform(m - x0, length - m - x1)
+            dy = self.rng.uniform(m - y0, width - m - y1)
+            cand = shapely.transform(shape, lambda c, dx=dx, dy=dy: c + [dx, dy])
+            if inner.contains(cand):
+                return cand
+        return None
+
+    def side_defects(self, panel_id: str, side: str, outline: Polygon, length: float,
+                     width: float) -> tuple[Defect, ...]:
+        cfg, rng = self.cfg, self.rng
+        density = min(cfg.density_max, cfg.density_median * math.exp(cfg.density_sigma
+                                                                      * rng.standard_normal()))
+        n = int(rng.poisson(density * outline.area))
+        out: list[Defect] = []
+        for _ in range(n):
+            poly = self._place(self.defect_polygon(), outline, length, width)
+            if poly is None:
+                continue
+            kind = self._kinds[int(rng.choice(len(self._kinds), p=self._kind_p))]
+            out.append(Defect(f"{panel_id}-{side[0]}{len(out):03d}", poly, kind))
+            if rng.random() < cfg.duplicate_share:
+                dup = self._duplicate(poly, outline)
+                if dup is not None:
+                    kind2 = self._kinds[int(rng.choice(len(self._kinds), p=self._kind_p))]
+                    out.append(Defect(f"{panel_id}-{side[0]}{len(out):03d}", dup, kind2))
+        return tuple(out)
+
+    def _duplicate(self, poly: Polygon, outline: Polygon) -> Polygon | None:
+        """Another detector's contour of the same defect: rescaled, turned, shifted a little."""
+        rng = self.rng
+        size = shapely.minimum_bounding_radius(poly)
+        c = np.array(poly.centroid.coords[0])
+        a = rng.uniform(-0.3, 0.3)
+        rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+        shift = rng.uniform(-1, 1, 2) * self.cfg.duplicate_shift * size
+        xy = shapely.get_coordinates(poly.exterior)[:-1]
+        # re-sample the contour: drop a random share of the vertices (a different detector)
+        keep = rng.random(len(xy)) > 0.3
+        if keep.sum() < 3:
+            keep[:] = True
+        xy = ((xy[keep] - c) * rng.uniform(0.8, 1.2)) @ rot.T + c + shift
+        dup = Polygon(xy)
+        if not dup.is_valid or not outline.contains(dup):
+            return None
+        return dup
+
+    # -- one panel -------------------------------------------------------------------------
+    def panel(self, panel_id: str) -> Panel:
+        cfg, rng = self.cfg, self.rng
+        length = float(cfg.lengths[int(rng.choice(len(cfg.lengths), p=self._len_p))])
+        width = float(rng.uniform(*cfg.width_range))
+        thickness = float(rng.uniform(*cfg.thickness_range))
+        mass = float(np.clip(length * width * thickness * rng.uniform(*cfg.density_range),
+                             *cfg.mass_range))
+        outline = panel_outline(length, width, rng, cfg)
+        sides = {s: self.side_defects(panel_id, s, outline, length, width) for s in SIDES}
+        return Panel(panel_id, length, width, thickness, mass, outline, sides["top"],
+                     sides["bottom"])
+
+
+def generate_panels(
+    n: int, rng: np.random.Generator, params: PanelGeneratorConfig | None = None, *,
+    start: int = 0,
+) -> list[Panel]:
+    """``n`` synthetic panels with ids ``P000000``, ``P000001``... (from ``start``).
+
+    Parameters
+    ----------
+    n : int
+        Number of panels (>= 0).
+    rng : numpy.random.Generator
+        Source of randomness; the same seed gives the same panels.
+    params : PanelGeneratorConfig, optional
+        Distributions; defaults from 2.1 / 3.1.
+    """
+    if n < 0:
+        raise ValueError(f"number of panels n must be >= 0, got {n}")
+    gen = PanelGenerator(rng, params)
+    return [gen.panel(f"P{start + i:06d}") for i in range(n)]

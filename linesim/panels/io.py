@@ -1,0 +1,378 @@
+"""GeoJSON / JSON Lines I/O of panels and their defects, with validation (2.1, 2.4).
+
+A panel side's defects are a GeoJSON FeatureCollection (RFC 7946 structure; coordinates are
+panel coordinates in metres, 2.4, not longitude/latitude): one Polygon feature per defect,
+``id`` the defect id, ``properties.kind`` its kind; the collection carries the foreign
+members ``panel``, ``side`` and ``units`` ("m").  Many panels are JSON Lines: one JSON
+object per line with ``id``, ``length``, ``width``, ``thickness``, ``mass``, ``outline``
+(exterior ring) and ``top`` / ``bottom`` (the FeatureCollections).  Floats are written with
+``repr`` (the shortest string that reads back to the same double), and rings keep their
+orientation and first vertex, so both formats round-trip exactly.
+
+Bad data raises :class:`PanelDataError` naming the file, the panel, the side and the defect.
+One fix is unambiguous and made automatically with a :class:`PanelDataWarning`: a ring that
+touches itself in points without crossing (shapely "Ring Self-intersection") keeps its area
+when split at the touching points, so it becomes one defect per lobe.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+import warnings
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from linesim.panels.model import SIDES, Defect, DefectKind, Panel
+
+__all__ = [
+    "PanelDataError",
+    "PanelDataWarning",
+    "side_to_geojson",
+    "side_from_geojson",
+    "panel_to_dict",
+    "panel_from_dict",
+    "read_jsonl",
+    "write_jsonl",
+    "read_geojson",
+    "write_geojson",
+]
+
+#: Coordinates beyond this [m] mean the data is not in metres (the longest panel is 3.015 m).
+MAX_COORDINATE = 20.0
+#: A defect may stick out of the outline by this much [m] (rounding of the scanner's output).
+OUTLINE_TOLERANCE = 1e-9
+
+
+class PanelDataError(ValueError):
+    """Bad panel data; the message and attributes name the file, panel, side and defect."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | os.PathLike | None = None,
+        panel: str | None = None,
+        side: str | None = None,
+        defect: str | None = None,
+        line: int | None = None,
+    ) -> None:
+        self.file = None if file is None else str(file)
+        self.panel = panel
+        self.side = side
+        self.defect = defect
+        self.line = line
+        self.detail = message
+        where = []
+        if self.file is not None:
+            where.append(f"file {self.file}" + (f" line {line}" if line is not None else ""))
+        if panel is not None:
+            where.append(f"panel {panel}")
+        if side is not None:
+            where.append(f"side {side}")
+        if defect is not None:
+            where.append(f"defect {defect}")
+        super().__init__((", ".join(where) + ": " if where else "") + message)
+
+    def located(self, **where: Any) -> PanelDataError:
+        """The same error with missing location fields filled in."""
+        kw = dict(file=self.file, panel=self.panel, side=self.side, defect=self.defect,
+                  line=self.line)
+        for k, v in where.items():
+            if kw.get(k) is None:
+                kw[k] = v
+        return PanelDataError(self.detail, **kw)
+
+
+class PanelDataWarning(UserWarning):
+    """Bad panel data that was repaired unambiguously (the message says what was done)."""
+
+
+# ----------------------------------------------------------------------------------------
+# Writing
+
+
+def _ring_list(ring: np.ndarray) -> list[list[float]]:
+    return [[float(x), float(y)] for x, y in ring]
+
+
+def side_to_geojson(panel: Panel, side: str) -> dict:
+    """The defects of ``panel``'s ``side`` as a GeoJSON FeatureCollection (dict)."""
+    defects = panel.side(side)  # raises on a bad side name
+    return {
+        "type": "FeatureCollection",
+        "panel": panel.id,
+        "side": side,
+        "units": "m",
+        "features": [
+            {
+                "type": "Feature",
+                "id": d.id,
+                "geometry": {
+                    "type": "Polygon",
+                    "coordinates": [_ring_list(shapely.get_coordinates(d.polygon.exterior))],
+                },
+                "properties": {"kind": d.kind.value},
+            }
+            for d in defects
+        ],
+    }
+
+
+def panel_to_dict(panel: Panel) -> dict:
+    """One panel as the JSON object of a JSON Lines row."""
+    return {
+        "id": panel.id,
+        "units": "m",
+        "length": panel.length,
+        "width": panel.width,
+        "thickness": panel.thickness,
+        "mass": panel.mass,
+        "outline": _ring_list(shapely.get_coordinates(panel.outline.exterior)),
+        "top": side_to_geojson(panel, "top"),
+        "bottom": side_to_geojson(panel, "bottom"),
+    }
+
+
+def _atomic_write(path: Path, text_chunks: Iterable[str]) -> None:
+    """Write to a temporary file beside ``path`` and rename it: nothing half-written."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            for chunk in text_chunks:
+                f.write(chunk)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_jsonl(panels: Iterable[Panel], path: str | os.PathLike) -> None:
+    """Write panels as JSON Lines (one panel per line)."""
+    _atomic_write(Path(path), (json.dumps(panel_to_dict(p), allow_nan=False) + "\n"
+                               for p in panels))
+
+
+def write_geojson(panel: Panel, side: str, path: str | os.PathLike) -> None:
+    """Write one side's defects as a GeoJSON file."""
+    _atomic_write(Path(path), [json.dumps(side_to_geojson(panel, side), allow_nan=False)])
+
+
+# ----------------------------------------------------------------------------------------
+# Reading and validation
+
+
+def _float(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise PanelDataError(f"{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise PanelDataError(f"{name} must be finite, got {v!r}")
+    return v
+
+
+def _ring_array(coords: Any, what: str) -> np.ndarray:
+    try:
+        xy = np.asarray(coords, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise PanelDataError(f"{what} coordinates must be [x, y] pairs of numbers ({exc})")
+    if xy.ndim != 2 or xy.shape[1] != 2:
+        raise PanelDataError(
+            f"{what} coordinates must be a list of [x, y] pairs, got shape {xy.shape}"
+        )
+    if not np.isfinite(xy).all():
+        k = int(np.flatnonzero(~np.isfinite(xy).all(axis=1))[0])
+        raise PanelDataError(f"{what} vertex {k} is not finite: {xy[k].tolist()} (NaN or inf)")
+    big = float(np.abs(xy).max()) if xy.size else 0.0
+    if big > MAX_COORDINATE:
+        raise PanelDataError(
+            f"{what} coordinates reach {big:g}, beyond {MAX_COORDINATE:g} m: wrong units? "
+            "expected metres (panel coordinates, 2.4), not millimetres"
+        )
+    distinct = len(np.unique(xy, axis=0))
+    if distinct < 3:
+        raise PanelDataError(f"{what} has {distinct} distinct vertices; expected at least 3")
+    return xy
+
+
+def _check_units(obj: dict) -> None:
+    units = obj.get("units", "m")
+    if units != "m":
+        raise PanelDataError(f"units must be 'm' (metres), got {units!r}")
+
+
+def _defect_polygons(xy: np.ndarray) -> list[Polygon]:
+    """The valid single-contour polygon(s) of ring ``xy``, repairing a self-touching ring."""
+    poly = Polygon(xy)
+    if poly.area <= 0:
+        raise PanelDataError(f"defect polygon is empty (area {poly.area!r} m^2)")
+    if poly.is_valid:
+        return [poly]
+    why = shapely.is_valid_reason(poly)
+    if not why.startswith("Ring Self-intersection"):
+        raise PanelDataError(f"defect polygon is invalid: {why} (self-intersecting contour)")
+    fixed = shapely.make_valid(poly)
+    parts = [g for g in shapely.get_parts(fixed) if isinstance(g, Polygon) and g.area > 0]
+    if any(len(g.interiors) for g in parts) or not parts:
+        raise PanelDataError(
+            f"defect polygon is invalid: {why}; the ring encloses a hole, so the repair is "
+            "ambiguous (expected one contour without holes)"
+        )
+    if not math.isclose(sum(g.area for g in parts), poly.area, rel_tol=1e-9):
+        raise PanelDataError(f"defect polygon is invalid: {why}; repair would change its area")
+    return [Polygon(shapely.get_coordinates(g.exterior)) for g in parts]
+
+
+def side_from_geojson(
+    data: dict,
+    *,
+    outline: Polygon | None = None,
+    file: str | os.PathLike | None = None,
+    panel: str | None = None,
+    side: str | None = None,
+) -> tuple[Defect, ...]:
+    """Defects of one panel side from a GeoJSON FeatureCollection, validated.
+
+    ``outline`` (panel coordinates) lets the reader reject defects outside the panel.
+    ``file``, ``panel`` and ``side`` locate errors (``panel`` and ``side`` default to the
+    collection's own members).
+    """
+    panel = panel if panel is not None else data.get("panel") if isinstance(data, dict) else None
+    side = side if side is not None else data.get("side") if isinstance(data, dict) else None
+    loc = dict(file=file, panel=panel, side=side)
+    try:
+        if not isinstance(data, dict) or data.get("type") != "FeatureCollection":
+            raise PanelDataError("expected a GeoJSON FeatureCollection")
+        _check_units(data)
+        feats = data.get("features")
+        if not isinstance(feats, list):
+            raise PanelDataError("FeatureCollection 'features' must be a list")
+    except PanelDataError as e:
+        raise e.located(**loc) from None
+    out: list[Defect] = []
+    seen: set[str] = set()
+    for k, feat in enumerate(feats):
+        did = str(feat.get("id", f"#{k}")) if isinstance(feat, dict) else f"#{k}"
+        try:
+            if not isinstance(feat, dict) or feat.get("type") != "Feature":
+                raise PanelDataError("expected a GeoJSON Feature")
+            if did in seen:
+                raise PanelDataError("duplicate defect id")
+            seen.add(did)
+            geom = feat.get("geometry") or {}
+            if geom.get("type") != "Polygon":
+                raise PanelDataError(
+                    f"geometry must be a Polygon (one contour), got {geom.get('type')!r}"
+                )
+            rings = geom.get("coordinates")
+            if not isinstance(rings, list) or not rings:
+                raise PanelDataError("defect polygon is empty (no coordinates)")
+            if len(rings) > 1:
+                raise PanelDataError(
+                    f"defect polygon has {len(rings) - 1} hole(s); expected one contour"
+                )
+            props = feat.get("properties") or {}
+            kind_s = props.get("kind", DefectKind.LOOSE_DEAD_KNOT.value)
+            try:
+                kind = DefectKind(kind_s)
+            except ValueError:
+                raise PanelDataError(
+                    f"unknown defect kind {kind_s!r}; expected one of "
+                    f"{[x.value for x in DefectKind]}"
+                ) from None
+            polys = _defect_polygons(_ring_array(rings[0], "defect"))
+            if len(polys) > 1 or not Polygon(rings[0]).is_valid:
+                warnings.warn(
+                    PanelDataWarning(
+                        str(PanelDataError(
+                            f"self-touching ring repaired: split into {len(polys)} defect(s) "
+                            "at the touching points (area unchanged)", defect=did, **loc))
+                    ),
+                    stacklevel=2,
+                )
+            for j, p in enumerate(polys):
+                if outline is not None and not p.within(
+                    shapely.buffer(outline, OUTLINE_TOLERANCE)
+                ):
+                    b = tuple(round(v, 4) for v in p.bounds)
+                    raise PanelDataError(
+                        f"defect lies outside the panel outline (bounds {b} m, outline "
+                        f"{tuple(round(v, 4) for v in outline.bounds)} m)"
+                    )
+                out.append(Defect(did if len(polys) == 1 else f"{did}.{j + 1}", p, kind))
+        except PanelDataError as e:
+            raise e.located(defect=did, **loc) from None
+    return tuple(out)
+
+
+def panel_from_dict(obj: Any, *, file: str | os.PathLike | None = None,
+                    line: int | None = None) -> Panel:
+    """One panel from its JSON object, validated."""
+    pid = str(obj.get("id")) if isinstance(obj, dict) and "id" in obj else None
+    try:
+        if not isinstance(obj, dict):
+            raise PanelDataError(f"expected a JSON object per panel, got {type(obj).__name__}")
+        if pid is None:
+            raise PanelDataError("panel has no 'id'")
+        _check_units(obj)
+        dims = {k: _float(obj.get(k), k) for k in ("length", "width", "thickness", "mass")}
+        for k in ("length", "width", "thickness"):
+            if not 0 < dims[k] <= MAX_COORDINATE:
+                raise PanelDataError(
+                    f"{k} = {dims[k]:g} outside (0, {MAX_COORDINATE:g}] m: wrong units? "
+                    "expected metres"
+                )
+        if dims["mass"] <= 0:
+            raise PanelDataError(f"mass = {dims['mass']:g} kg; expected > 0")
+        outline = Polygon(_ring_array(obj.get("outline"), "outline"))
+        if not outline.is_valid:
+            raise PanelDataError(f"outline is invalid: {shapely.is_valid_reason(outline)}")
+    except PanelDataError as e:
+        raise e.located(file=file, panel=pid, line=line) from None
+    sides = {}
+    for s in SIDES:
+        try:
+            sides[s] = side_from_geojson(obj.get(s, {"type": "FeatureCollection",
+                                                     "features": []}),
+                                         outline=outline, file=file, panel=pid, side=s)
+        except PanelDataError as e:
+            raise e.located(line=line) from None
+    return Panel(pid, dims["length"], dims["width"], dims["thickness"], dims["mass"], outline,
+                 sides["top"], sides["bottom"])
+
+
+def read_jsonl(path: str | os.PathLike) -> list[Panel]:
+    """Panels from a JSON Lines file (blank lines are skipped)."""
+    panels = []
+    with open(path, encoding="utf-8") as f:
+        for n, text in enumerate(f, 1):
+            if not text.strip():
+                continue
+            try:
+                obj = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise PanelDataError(f"not valid JSON: {exc.msg} (column {exc.colno})",
+                                     file=path, line=n) from None
+            panels.append(panel_from_dict(obj, file=path, line=n))
+    return panels
+
+
+def read_geojson(path: str | os.PathLike, *, outline: Polygon | None = None
+                 ) -> tuple[Defect, ...]:
+    """One side's defects from a GeoJSON file."""
+    with open(path, encoding="utf-8") as f:
+        try:
+            data = json.load(f)
+        except json.JSONDecodeError as exc:
+            raise PanelDataError(f"not valid JSON: {exc.msg} (line {exc.lineno})",
+                                 file=path) from None
+    return side_from_geojson(data, outline=outline, file=path)
