@@ -1,18 +1,27 @@
 """Every parameter of linesim, with its default from the thesis and the source of it.
 
 The pydantic models here are the one place where a default lives.  Each area has its
-own module (``motion``, and later ``placement``, ``path``, ``control``, ``plant``...);
-this package re-exports the public models.  ``linesim.config`` imports nothing else
-from linesim, so every layer may read its defaults from here.
+own module (``motion``, ``placement``, ``panels``, ``path``, ``control``, ``robot``,
+``plant``...); this package re-exports the public models.  ``linesim.config`` imports
+nothing else from linesim, so every layer may read its defaults from here.
 """
 
+from linesim.config.loader import ConfigError, load_model, parse_model
 from linesim.config.motion import AxisLimits, RobotLimits
+from linesim.config.panels import PanelGeneratorConfig
+from linesim.config.placement import PlacementConfig
+from linesim.config.robot import RobotConfig
+from linesim.config.scenario import RobotScenario, ScenarioPanel
 
-__all__ = ["AxisLimits", "RobotLimits"]
-from linesim.config.robot import RobotConfig  # noqa: E402
-
-__all__ += ["RobotConfig"]
-from linesim.config.loader import ConfigError, load_model, parse_model  # noqa: E402
-from linesim.config.scenario import RobotScenario, ScenarioPanel  # noqa: E402
-
-__all__ += ["ConfigError", "load_model", "parse_model", "RobotScenario", "ScenarioPanel"]
+__all__ = [
+    "AxisLimits",
+    "ConfigError",
+    "PanelGeneratorConfig",
+    "PlacementConfig",
+    "RobotConfig",
+    "RobotLimits",
+    "RobotScenario",
+    "ScenarioPanel",
+    "load_model",
+    "parse_model",
+]
