@@ -9,3 +9,18 @@ from linesim, so every layer may read its defaults from here.
 from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
+from linesim.config.path import (  # noqa: E402
+    AntColonyConfig,
+    LocalSearchConfig,
+    PathConfig,
+    ProgramConfig,
+    RecedingHorizonConfig,
+)
+
+__all__ += [
+    "AntColonyConfig",
+    "LocalSearchConfig",
+    "PathConfig",
+    "ProgramConfig",
+    "RecedingHorizonConfig",
+]

@@ -1,0 +1,106 @@
+"""Path planning (3.2) and processing-program (5.1) parameters, with their thesis sources."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from linesim.config._base import Model
+from linesim.config.motion import RobotLimits
+
+CostKind = Literal["time", "euclid"]
+
+
+class AntColonyConfig(Model):
+    """Ant Colony Algorithm parameters (3.2.3, Table 3.1)."""
+
+    alpha: int = Field(1, ge=0, description="pheromone exponent alpha in (3.10); Table 3.1")
+    beta: int = Field(5, ge=0, description="heuristic exponent beta in (3.10); Table 3.1")
+    rho: float = Field(0.2, gt=0.0, le=1.0, description="evaporation rate rho (3.12); Table 3.1")
+    ants: int | None = Field(
+        None, ge=1, description="population size M; None means M = n (Table 3.1)"
+    )
+    iterations: int = Field(70, ge=1, description="iterations Theta; Table 3.1")
+    elitist_weight: float = Field(
+        1.0, ge=0.0, description="elitist-ant weight epsilon in (3.17); Table 3.1"
+    )
+    # 3.2.3 "Start solution": l2r and nn are added to the set of start solutions.  We let them
+    # deposit pheromone (3.13) once before the first iteration, as if they were ants of
+    # iteration 0; the better one also seeds the elitist ant (Algorithm 3, lines 7-12).
+    # Assumption (the thesis does not say how they enter besides the elitist ant).
+    start_deposit: bool = Field(
+        True, description="let the l2r and nn start solutions deposit pheromone before iteration 1"
+    )
+
+
+class LocalSearchConfig(Model):
+    """3-exchange Local Search (3.2.4): from each start solution, at most I = 4 n iterations."""
+
+    iterations_per_node: int = Field(
+        4, ge=1, description="I = iterations_per_node * n (3.2.4: I = 4n)"
+    )
+    starts: tuple[Literal["l2r", "nn"], ...] = Field(
+        ("l2r", "nn"), min_length=1, description="start solutions (3.2.2, 3.2.4)"
+    )
+    # Extension, not in the thesis: after Local Search converges, kick the path with a
+    # random 4-exchange and search again, keeping the best (iterated local search).
+    restarts: int = Field(0, ge=0, description="kicked restarts per start solution (0: thesis)")
+
+
+class RecedingHorizonConfig(Model):
+    """Local Search Receding Horizon (3.2.4, Algorithm 4): h_o = 5 h_i, h_i = 4."""
+
+    h_o: int = Field(20, ge=2, description="optimisation horizon h_o (3.2.4: h_o = 5 h_i = 20)")
+    h_i: int = Field(4, ge=1, description="implementation horizon h_i (3.2.4: h_i = 4)")
+    # Extension, not in the thesis (0 = Algorithm 4): kicked Local Search restarts per window.
+    restarts: int = Field(0, ge=0, description="kicked Local Search restarts per window")
+
+    @model_validator(mode="after")
+    def _horizons(self) -> RecedingHorizonConfig:
+        if self.h_i >= self.h_o:
+            raise ValueError(
+                f"implementation horizon h_i={self.h_i} must be smaller than the "
+                f"optimisation horizon h_o={self.h_o} (3.2.4)"
+            )
+        return self
+
+
+class PathConfig(Model):
+    """Which path-planning method, with which costs and parameters (3.2)."""
+
+    method: str = Field(
+        "lsrh", min_length=1, description="l2r, nn, aco, ls, lsrh or a registered method"
+    )
+    cost: CostKind = Field("time", description="arc cost: travel time (3.5) or Euclidean [m]")
+    time_budget: float | None = Field(
+        None, gt=0.0, description="anytime budget [s] per plan (3.2.5); None = unlimited"
+    )
+    seed: int = Field(0, ge=0, description="seed used when no numpy Generator is passed")
+    # 3.2.2 Patch clustering: the clustered problem uses p_{i,1}, the first patch of each
+    # defect, as its node.  "centroid" (mean of the patches) is offered as an alternative.
+    cluster_node: Literal["first", "centroid"] = Field(
+        "first", description="node that stands for a defect's patches (3.2.2: p_{i,1})"
+    )
+    aco: AntColonyConfig = Field(default_factory=AntColonyConfig)
+    ls: LocalSearchConfig = Field(default_factory=LocalSearchConfig)
+    lsrh: RecedingHorizonConfig = Field(default_factory=RecedingHorizonConfig)
+
+
+class ProgramConfig(Model):
+    """The per-side processing program (5.1): feed-in, handover and move-out positions."""
+
+    x_ho: float = Field(
+        0.375, gt=0.0, description="handover x [m]: HO1 at x_ho, HO2 at L - x_ho (5.1, Fig 3.9)"
+    )
+    y_cnv1: float = Field(0.250, description="lateral position of Conveyor 1 [m] (5.1)")
+    y_cnv2: float = Field(0.250, description="lateral position of Conveyor 2 [m] (5.1)")
+    x_lb21: float = Field(
+        0.175, ge=0.0, description="Light Barrier 21 x [m]; move-out at L + x_lb21 (5.1)"
+    )
+    # 5.1: x_fi = [0, y_cnv1]; "the longitudinal position is irrelevant".
+    x_fi: float = Field(0.0, description="longitudinal feed-in position [m] (5.1: 0)")
+    # 3.1: cylindrical patches of radius R = 15 mm (passed on to the patch placement).
+    patch_radius: float = Field(0.015, gt=0.0, description="patch radius R [m] (3.1)")
+    limits: RobotLimits = Field(default_factory=RobotLimits)
+    path: PathConfig = Field(default_factory=PathConfig)
