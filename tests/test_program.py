@@ -1,0 +1,213 @@
+"""The processing program (5.1): zones, fixed ends, durations, JSON, Figure 5.3 scenario."""
+
+import itertools
+import json
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import shapely
+from pydantic import ValidationError
+
+from linesim.config import PathConfig, ProgramConfig, RecedingHorizonConfig
+from linesim.optimize import Program, build_program, pair_costs, program_from_patches
+from linesim.optimize.program import panel_to_robot, robot_to_panel, zone_of
+from linesim.panels import Defect, Panel, rectangle_outline
+
+CASES = int(os.environ.get("LINESIM_TEST_CASES", "20"))
+
+
+@dataclass(frozen=True)
+class FakePlacement:
+    """Test double with the placement interface (centers, count, covered, feasible, reason)."""
+
+    centers: np.ndarray
+    count: int
+    covered: bool
+    feasible: bool
+    reason: str | None
+
+
+def fake_placer(polygon, outline, *, radius):
+    """One patch per 2R of the defect's bounding-box length, along its x-axis."""
+    x0, y0, x1, y1 = polygon.bounds
+    if y1 - y0 > 0.2:
+        return FakePlacement(np.empty((0, 2)), 0, False, False, "defect too big to patch")
+    k = max(1, int(np.ceil((x1 - x0) / (2 * radius))))
+    xs = np.linspace(x0, x1, k + 2)[1:-1]
+    c = np.column_stack([xs, np.full(k, (y0 + y1) / 2)])
+    return FakePlacement(c, k, True, True, None)
+
+
+def identity_sanity(defects):
+    return list(defects)
+
+
+def random_panel(rng, length=None, n=None, big=False):
+    length = rng.uniform(1.0, 3.0) if length is None else length
+    width = 0.5
+    n = int(rng.integers(0, 15)) if n is None else n
+    defects = []
+    for i in range(n):
+        x, y = rng.uniform(0.02, length - 0.1), rng.uniform(0.05, 0.45)
+        w = rng.choice([0.01, 0.08]) if not big else 0.01
+        defects.append(Defect(f"d{i}", shapely.box(x, y - 0.005, x + w, y + 0.005)))
+    return Panel("p", length, width, 0.027, 10.0, rectangle_outline(length, width),
+                 top=tuple(defects))
+
+
+def build(panel, config=None, **kw):
+    return build_program(panel, "top", config, placer=fake_placer, sanity=identity_sanity, **kw)
+
+
+def check_program(prog, config, placements):
+    m = prog.moves
+    assert prog.accepted and prog.reason is None
+    assert m[0].kind == "feed_in" and m[0].target == (config.x_fi, config.y_cnv1)
+    assert m[-1].kind == "move_out"
+    assert m[-1].target == (prog.length + config.x_lb21, config.y_cnv2)
+    kinds = [mv.kind for mv in m]
+    assert kinds.count("handover1") == 1 and kinds.count("handover2") == 1
+    i1, i2 = kinds.index("handover1"), kinds.index("handover2")
+    assert 0 < i1 < i2 < len(m) - 1
+    assert m[i1].target == (config.x_ho, m[i1 - 1].target[1])  # y copied from previous
+    assert m[i2].target == (prog.length - config.x_ho, m[i2 - 1].target[1])
+    for k, mv in enumerate(m):
+        phase = "table1" if k <= i1 else ("coupled" if k <= i2 else "table2")
+        assert mv.tables == phase
+        if mv.kind == "patch":
+            assert zone_of(mv.target[0], prog.length, config.x_ho) == phase
+        if k:
+            x_only = mv.kind in ("handover1", "handover2")
+            ref = pair_costs([m[k - 1].target], [mv.target], "time", config.limits,
+                             y_free=[x_only])[0]
+            assert mv.duration == pytest.approx(ref, rel=1e-12)
+    got = sorted((mv.defect_id, mv.patch) for mv in m if mv.kind == "patch")
+    assert got == sorted((d, k) for d, c in placements.items() for k in range(len(c)))
+    for mv in m:
+        if mv.kind == "patch":  # target = the table position that puts the patch under the drill
+            c = placements[mv.defect_id][mv.patch]
+            np.testing.assert_allclose(mv.target, panel_to_robot(c, prog.width), atol=1e-12)
+            np.testing.assert_allclose(mv.panel_xy, c, atol=1e-12)
+
+
+def test_programs_respect_zones_fixed_ends_and_durations():
+    rng = np.random.default_rng(0)
+    config = ProgramConfig()
+    for _ in range(CASES):
+        panel = random_panel(rng)
+        prog = build(panel, config, rng=np.random.default_rng(1))
+        placements = {d.id: fake_placer(d.polygon, panel.outline, radius=0.015).centers
+                      for d in panel.top}
+        check_program(prog, config, placements)
+        assert prog.duration == pytest.approx(sum(mv.duration for mv in prog.moves))
+
+
+def test_patches_of_one_defect_are_consecutive_within_a_zone():
+    rng = np.random.default_rng(1)
+    for _ in range(CASES):
+        prog = build(random_panel(rng, n=10))
+        seq = [(mv.tables, mv.defect_id) for mv in prog.moves if mv.kind == "patch"]
+        runs = [k for k, _ in itertools.groupby(seq)]
+        assert len(runs) == len(set(runs))
+
+
+def test_zone_paths_are_optimal_for_few_patches():
+    """Each zone is planned between its fixed ends; with few patches it is the optimum."""
+    rng = np.random.default_rng(2)
+    config = ProgramConfig(path=PathConfig(lsrh=RecedingHorizonConfig(restarts=20)))
+    for _ in range(CASES):
+        panel = random_panel(rng, length=2.0, n=int(rng.integers(1, 8)), big=True)
+        prog = build(panel, config)
+        m = prog.moves
+        for a, b in (("feed_in", "handover1"), ("handover1", "handover2"),
+                     ("handover2", "move_out")):
+            ia = [mv.kind for mv in m].index(a)
+            ib = [mv.kind for mv in m].index(b)
+            pts = [mv.target for mv in m[ia + 1 : ib]]
+            got = sum(mv.duration for mv in m[ia + 1 : ib + 1])
+            best = np.inf
+            for perm in itertools.permutations(pts):
+                seq = [m[ia].target, *perm]
+                end = m[ib].target
+                if b in ("handover1", "handover2"):
+                    end = (end[0], seq[-1][1])
+                seq.append(end)
+                best = min(best, pair_costs(seq[:-1], seq[1:], "time").sum())
+            assert got == pytest.approx(best, rel=1e-9)
+
+
+def test_json_round_trip():
+    rng = np.random.default_rng(3)
+    for _ in range(CASES):
+        prog = build(random_panel(rng))
+        s = prog.to_json()
+        json.loads(s)  # plain JSON
+        assert Program.from_json(s) == prog
+    rej = build(random_panel(rng, length=0.6))
+    assert Program.from_json(rej.to_json()) == rej
+    with pytest.raises(ValueError, match="program format must be 1, got 7"):
+        Program.from_dict({**prog.to_dict(), "format": 7})
+
+
+def test_rejected_programs_say_why():
+    rng = np.random.default_rng(4)
+    short = build(random_panel(rng, length=0.6))
+    assert not short.accepted and short.moves == ()
+    assert "L=0.600 m is shorter than 2 x_ho=0.750 m" in short.reason
+    panel = random_panel(rng, n=3)
+    big = Defect("huge", shapely.box(0.5, 0.1, 0.6, 0.4))
+    panel = Panel(panel.id, panel.length, panel.width, panel.thickness, panel.mass,
+                  panel.outline, top=(*panel.top, big))
+    prog = build(panel)
+    assert not prog.accepted and prog.reason == "defect 'huge': defect too big to patch"
+
+
+def test_figure_5_3_scenario_from_explicit_patch_lists():
+    # Figure 5.3: panels of 1 m, 3 m, 2.5 m; handover positions at 0.20 and L - 0.20.
+    config = ProgramConfig(x_ho=0.2)
+    zones = {1.0: [], 3.0: ["table1", "coupled", "coupled", "table2"],
+             2.5: ["table1", "coupled", "coupled", "coupled"]}
+    xs = {1.0: [], 3.0: [0.10, 0.80, 0.50, 2.95], 2.5: [0.15, 1.50, 1.00, 1.80]}
+    for length in (1.0, 3.0, 2.5):
+        prog = program_from_patches(length, 0.5, [(x, 0.25) for x in xs[length]], config)
+        patches = [mv for mv in prog.moves if mv.kind == "patch"]
+        assert [mv.target[0] for mv in patches] == xs[length]  # the given order is kept
+        assert [mv.tables for mv in patches] == zones[length]
+        ho = {mv.kind: mv.target[0] for mv in prog.moves if mv.kind.startswith("handover")}
+        assert ho == {"handover1": 0.2, "handover2": pytest.approx(length - 0.2)}
+        given = {None: np.array([(x, 0.25) for x in xs[length]])} if xs[length] else {}
+        check_program(prog, config, given)
+        assert prog.moves[0].kind == "feed_in" and prog.moves[-1].kind == "move_out"
+        assert Program.from_json(prog.to_json()) == prog
+
+
+def test_explicit_list_must_visit_zones_in_sequence():
+    with pytest.raises(ValueError, match=r"patch 1 at x=0.100 m belongs to zone 'table1', after "
+                                         r"a patch of zone 'coupled'"):
+        program_from_patches(3.0, 0.5, [(1.0, 0.2), (0.1, 0.2)])
+    with pytest.raises(ValueError, match="shorter than 2 x_ho"):
+        program_from_patches(0.5, 0.5, [])
+
+
+def test_coordinate_transform_is_equation_2_4():
+    rng = np.random.default_rng(5)
+    W = 0.5
+    p = rng.uniform(0, 2, (CASES, 2))
+    r = panel_to_robot(p, W)
+    # (2.4): rho_p = [-x + x_r, -(W - y) + y_r] is the drill centre (0, 0) at the target
+    np.testing.assert_allclose(-p[:, 0] + r[:, 0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(-(W - p[:, 1]) + r[:, 1], 0.0, atol=1e-15)
+    np.testing.assert_allclose(robot_to_panel(r, W), p, atol=1e-15)
+
+
+def test_program_config_defaults_and_checks():
+    c = ProgramConfig()
+    assert (c.x_ho, c.y_cnv1, c.y_cnv2, c.x_lb21) == (0.375, 0.25, 0.25, 0.175)
+    assert c.limits.x.as_tuple() == (1.0, 7.898, 394.9)
+    assert c.limits.y.as_tuple() == (0.5, 2.896, 144.8)
+    with pytest.raises(ValidationError, match="x_ho"):
+        ProgramConfig(x_ho=0.0)
+    with pytest.raises(ValidationError, match="x_lb21"):
+        ProgramConfig(x_lb21=-0.1)
