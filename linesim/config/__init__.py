@@ -8,13 +8,25 @@ nothing else from linesim, so every layer may read its defaults from here.
 
 from linesim.config.loader import ConfigError, load_model, parse_model
 from linesim.config.motion import AxisLimits, RobotLimits
+from linesim.config.path import (
+    AntColonyConfig,
+    LocalSearchConfig,
+    PathConfig,
+    ProgramConfig,
+    RecedingHorizonConfig,
+)
 from linesim.config.panels import PanelGeneratorConfig
 from linesim.config.placement import PlacementConfig
 from linesim.config.robot import RobotConfig
 from linesim.config.scenario import RobotScenario, ScenarioPanel
 
 __all__ = [
+    "AntColonyConfig",
     "AxisLimits",
+    "LocalSearchConfig",
+    "PathConfig",
+    "ProgramConfig",
+    "RecedingHorizonConfig",
     "ConfigError",
     "PanelGeneratorConfig",
     "PlacementConfig",
