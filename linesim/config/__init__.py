@@ -9,3 +9,6 @@ from linesim, so every layer may read its defaults from here.
 from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
+from linesim.config.control import ControlParams  # noqa: E402  (control layer, issue 5)
+
+__all__ += ["ControlParams"]

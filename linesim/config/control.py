@@ -1,0 +1,229 @@
+"""Parameters of one positioning action: table and panel dynamics, friction, actuators,
+slip, camera, controllers (thesis 4.1, 4.2, 5.2.1, chapter 6, Symbols and Parameters).
+
+Every default carries its source.  Where the thesis gives no number (the shape of the
+friction curve of Figure 6.1 beyond its two quoted points, the slip law, the controller
+gains, which were "heuristically tuned directly at the plant", 4.1) the default is a
+stated assumption, chosen so that the measured behaviour of chapter 6 holds, and is
+configurable here.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from linesim.config._base import Model
+from linesim.config.motion import BELT_RADIUS, TRANSMISSION_X, RobotLimits
+
+
+class TableParams(Model):
+    """Geometry and inertia of one xy-table (Symbols chapter, "Geometry and mass").
+
+    ``transmission_x`` (i_x = 3) is the gearbox between servo motor and sprocket.  The
+    model of 5.2.1 refers every longitudinal quantity to the sprocket (footnote 5:
+    "i_x is not considered, i.e. i_x = 1"): the torque M_n = 8.7 N m is already the
+    sprocket torque (2.9 N m motor torque times i_x, chapter 6), J = 0.015 kg m^2 is the
+    inertia of the drive shaft at the sprocket ((6.1)), and the chapter-6 limits
+    27.778 1/s = 1 m/s / r_r show phi = x / r_r at the sprocket.  i_x only enters the
+    encoder resolution rho_xr = 4096 i_x / (2 pi r_r) (chapter 6), see
+    :attr:`ControllerParams.encoder_resolution_x`.
+    """
+
+    belt_radius: float = Field(BELT_RADIUS, gt=0, description="r_r [m], Symbols chapter")
+    inertia_x: float = Field(0.015, gt=0, description="J_r [kg m^2], Symbols chapter")
+    slide_mass: float = Field(125.375, gt=0, description="m_r [kg], Symbols chapter")
+    transmission_x: float = Field(TRANSMISSION_X, gt=0, description="i_x [1], Symbols chapter")
+
+
+class BeltFriction(Model):
+    """Friction in the drivetrain of the rubber belts, at the sprocket (6.1, Figure 6.1).
+
+    ``"measured"`` (default): Stribeck curve with stiction,
+    ``M_f(w) = sign(w) (M_c + (M_s - M_c) exp(-(v/v_s)^2)) + d_m w`` with ``v = r_r w``.
+    Breakaway ``M_s`` = 40 % of M_n, "sometimes 60 %" (6.1; also 0.57 M_n held at rest in
+    6.3); 100 % of M_n at the steady 1 m/s (6.1, 6.2: "approximately 9 N m or 100 %").
+    ``d_m`` follows from the last point.  ``"viscous"``: the plain ``d_phi w`` of (5.1).
+    """
+
+    model: Literal["measured", "viscous"] = "measured"
+    viscous: float = Field(0.1, ge=0, description="d_phi [N m s], Symbols chapter (viscous model)")
+    breakaway_ratio: float = Field(0.40, ge=0, le=2, description="M_s / M_n, 6.1")
+    breakaway_ratio_high: float = Field(0.60, ge=0, le=2, description="M_s / M_n 'sometimes', 6.1")
+    high_breakaway_probability: float = Field(
+        0.1, ge=0, le=1, description="share of actions with the high breakaway (assumption)"
+    )
+    coulomb_ratio: float = Field(0.35, ge=0, le=2, description="M_c / M_n (assumption, < M_s)")
+    stribeck_velocity: float = Field(0.02, gt=0, description="v_s [m/s] (assumption)")
+    reference_velocity: float = Field(1.0, gt=0, description="v at which ratio_at_reference holds")
+    ratio_at_reference: float = Field(1.0, gt=0, description="M_f(1 m/s) / M_n = 100 %, 6.1")
+    table2_scale: float = Field(
+        1.0, gt=0, description="friction of table 2 relative to table 1 (6.2: 'not identical')"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> BeltFriction:
+        if self.coulomb_ratio > self.breakaway_ratio:
+            raise ValueError(
+                f"coulomb_ratio ({self.coulomb_ratio}) must not exceed breakaway_ratio "
+                f"({self.breakaway_ratio})"
+            )
+        if self.coulomb_ratio > self.ratio_at_reference:
+            raise ValueError(
+                f"coulomb_ratio ({self.coulomb_ratio}) must not exceed ratio_at_reference "
+                f"({self.ratio_at_reference})"
+            )
+        return self
+
+
+class SlideFriction(Model):
+    """Friction in the rails of the slides (lateral), "much smaller" than in x (6.2).
+
+    ``"measured"``: viscous ``d_y`` (Symbols chapter) plus a small Coulomb/stiction force
+    (assumption, 2 % of F_n); ``"viscous"``: ``d_y`` only, as in (5.1).
+    """
+
+    model: Literal["measured", "viscous"] = "measured"
+    viscous: float = Field(112.0, ge=0, description="d_y [N s/m], Symbols chapter")
+    coulomb_force: float = Field(11.2, ge=0, description="[N], 2 % of F_n (assumption)")
+    breakaway_force: float = Field(14.0, ge=0, description="[N], 2.5 % of F_n (assumption)")
+    stribeck_velocity: float = Field(0.01, gt=0, description="[m/s] (assumption)")
+
+    @model_validator(mode="after")
+    def _check(self) -> SlideFriction:
+        if self.coulomb_force > self.breakaway_force:
+            raise ValueError(
+                f"coulomb_force ({self.coulomb_force}) must not exceed breakaway_force "
+                f"({self.breakaway_force})"
+            )
+        return self
+
+
+class ActuatorParams(Model):
+    """Servo motors of the belts and linear motors of the slides (Symbols chapter, ch. 6)."""
+
+    nominal_torque: float = Field(8.7, gt=0, description="M_n [N m] at the sprocket, ch. 6")
+    nominal_force: float = Field(560.0, gt=0, description="F_n [N], ch. 6")
+    time_constant_x: float = Field(20e-3, gt=0, description="T_phi [s], Symbols chapter")
+    time_constant_y: float = Field(20e-3, gt=0, description="T_y [s], Symbols chapter")
+    torque_limit_ratio: float = Field(2.0, gt=0, description="|M| <= 2 M_n, 6.3 / chapter 7")
+    force_limit_ratio: float = Field(1.5, gt=0, description="|F| <= 1.5 F_n, 6.3")
+
+
+class SlipParams(Model):
+    """Slip between rubber belt and panel in x: the C2 disturbance eps_x of (5.3).
+
+    Assumed law (the thesis measures, 6.4, but gives no model): the slip rate follows
+    the transmitted acceleration, so the panel lags while accelerating and runs ahead
+    while braking (6.4, Figures 6.6-6.8), scaled by the load per belt and inversely by
+    the clamping pressure:
+
+    ``u = -c(a v) a_t (m_p / m_ref) / (p n_belts) + noise``,  ``T_f s_ddot = u - s_dot``,
+    ``eps = eps_cap tanh(s / eps_cap)`` with ``eps_cap = max_slip / p``,
+
+    where ``c`` blends smoothly from ``gain_accel`` (|v| rising) to ``gain_brake`` (|v|
+    falling).  ``s`` is C2, hence eps is C2 as (5.3) demands.  The defaults give about
+    1 mm lag in the acceleration and 2 mm lead after braking a 10 kg panel over 0.2 m at
+    full pressure (Figure 6.8) and about 4 mm net lead for 20 kg at half pressure
+    (Figure 6.7: the last update "stops 4 mm short"); the cap is eps_x = 3 mm of the
+    Symbols chapter at nominal pressure.  Per action and table the gains are multiplied
+    by a lognormal factor (``variation``) drawn from the caller's generator.
+    """
+
+    enabled: bool = True
+    max_slip: float = Field(0.003, ge=0, description="eps_x [m] at nominal pressure, Symbols")
+    clamping_pressure: float = Field(1.0, gt=0, le=2, description="share of nominal, 6.4")
+    gain_accel: float = Field(1.0e-3, ge=0, description="[s] slip per velocity gained")
+    gain_brake: float = Field(2.0e-3, ge=0, description="[s] slip per velocity lost")
+    reference_mass: float = Field(10.0, gt=0, description="m_ref [kg], nominal panel, ch. 6")
+    filter_time: float = Field(0.02, gt=0, description="T_f [s], smoothing to C2 (assumption)")
+    blend_power: float = Field(0.05, gt=0, description="[m^2/s^3] a*v scale of the blend")
+    variation: float = Field(0.3, ge=0, description="lognormal sigma of the gains per action")
+    noise_ratio: float = Field(
+        0.2, ge=0, description="band-limited slip-rate noise relative to the mean law"
+    )
+
+
+class CameraParams(Model):
+    """Absolute panel x-position tracking (4.2.2, 5.2.2, 6.4; Symbols chapter).
+
+    A camera sees the panel while the panel's extent ``[x_p - L, x_p]`` (``x_p`` = the
+    front end, 5.2.2: "its front end x_p enters ... x_p >= -0.350 ... until its rear end
+    x_p - L leaves ... x_p - L >= -0.175") overlaps its x-range.  Both cameras sample at
+    the same instants; a sample exists if at least one enabled camera sees the panel.
+    """
+
+    enabled: bool = True
+    sample_time: float = Field(0.2, gt=0, description="T_sv [s], Symbols chapter")
+    delay: float = Field(0.1, ge=0, description="T_dv [s], Symbols chapter")
+    resolution: float = Field(1e-4, ge=0, description="[m] quantisation (0.1 mm; rho_xp = 1e4/m)")
+    view_1: tuple[float, float] = Field((-0.350, -0.175), description="camera 1 x-range, 5.2.2")
+    view_2: tuple[float, float] = Field((0.175, 0.350), description="camera 2 x-range, 5.2.2")
+    random_phase: bool = Field(True, description="sampling clock phase drawn from rng")
+
+    @model_validator(mode="after")
+    def _check(self) -> CameraParams:
+        for name, (lo, hi) in (("view_1", self.view_1), ("view_2", self.view_2)):
+            if not lo < hi:
+                raise ValueError(f"camera {name} must be an interval lo < hi, got {(lo, hi)}")
+        if self.delay > 7 * self.sample_time:
+            raise ValueError(
+                f"camera delay ({self.delay} s) must be at most 7 sample times "
+                f"({7 * self.sample_time} s)"
+            )
+        return self
+
+
+class ControllerParams(Model):
+    """Cascaded control of 4.1 (Figure 4.1): high-gain P position, PI + feedforward velocity.
+
+    The thesis tuned the gains heuristically at the plant (4.1) and gives no values; these
+    are tuned on this model so that chapter 6 holds: stationary error < 1 mm in both
+    axes, a lateral velocity lag of about 50 ms (6.2, 6.3), peak torques near 2 M_n and
+    forces near 1.5 F_n, same-sign torques while coupled.  Velocity gains are per unit of
+    nominal mass (``kp * m``, ``ki * m``) so they scale to the carried load; the
+    feedforward is the numerically differentiated reference velocity times the nominal
+    inertia (``feedforward_*`` = its share, 4.1).
+    """
+
+    sample_time: float = Field(1e-3, gt=0, description="T_s [s], Symbols chapter")
+    position_gain_x: float = Field(40.0, gt=0, description="K_x [1/s] (tuned)")
+    velocity_kp_x: float = Field(60.0, ge=0, description="[1/s] times nominal mass (tuned)")
+    velocity_ki_x: float = Field(900.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
+    feedforward_x: float = Field(1.0, ge=0, le=2, description="share of inertia FF (tuned)")
+    position_gain_y: float = Field(40.0, gt=0, description="K_y [1/s] (tuned)")
+    velocity_kp_y: float = Field(25.0, ge=0, description="[1/s] times nominal mass (tuned)")
+    velocity_ki_y: float = Field(300.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
+    feedforward_y: float = Field(0.6, ge=0, le=2, description="share of inertia FF (tuned)")
+    nominal_panel_mass: float = Field(10.0, gt=0, description="m_p [kg] in the FF, ch. 6")
+    encoder_resolution_x: float = Field(
+        5.4e4, gt=0, description="rho_xr [1/m] = 4096 i_x / (2 pi r_r), ch. 6"
+    )
+    encoder_resolution_y: float = Field(1.0e5, gt=0, description="rho_yr [1/m], ch. 6")
+    update_deadband: float = Field(
+        1e-4, ge=0, description="[m] corrections below the camera resolution are ignored"
+    )
+
+
+class ActionParams(Model):
+    """When a positioning action ends (4.2.2, 6.2, 6.3, 6.4)."""
+
+    tolerance: float = Field(1e-3, gt=0, description="[m] positioning accuracy, 6.3")
+    settling_time: float = Field(0.5, ge=0, description="[s] after positioning, 6.2")
+    max_duration: float = Field(10.0, gt=0, description="[s] give up (not confirmed) after")
+    substeps: int = Field(1, ge=1, le=50, description="plant integration steps per T_s")
+
+
+class ControlParams(Model):
+    """Every model and controller parameter of one positioning action."""
+
+    table: TableParams = Field(default_factory=TableParams)
+    friction_x: BeltFriction = Field(default_factory=BeltFriction)
+    friction_y: SlideFriction = Field(default_factory=SlideFriction)
+    actuator: ActuatorParams = Field(default_factory=ActuatorParams)
+    slip: SlipParams = Field(default_factory=SlipParams)
+    camera: CameraParams = Field(default_factory=CameraParams)
+    controller: ControllerParams = Field(default_factory=ControllerParams)
+    action: ActionParams = Field(default_factory=ActionParams)
+    limits: RobotLimits = Field(default_factory=RobotLimits)

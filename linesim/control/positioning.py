@@ -1,0 +1,305 @@
+"""One positioning action as a fixed-step (T_s = 1 ms) sub-simulation (4.1, 4.2.2, 5.2.1).
+
+:func:`simulate_positioning` is the entry point the plant calls for every positioning
+action; the compiled loop is :func:`linesim.control._kernel.run_action`.
+
+How an action runs (``fidelity="dynamic"``)
+-------------------------------------------
+1. The set point changes: the robot position is reset to the panel position and a
+   point-to-point trajectory is planned in x and y (Algorithm 6, lines 2-4).
+2. Every T_s the trajectory generator is sampled, the high-gain P position controller
+   and the PI + feedforward velocity controller act (Figure 4.1); while coupled, table 1
+   is position controlled and table 2's velocity controller gets table 1's velocity
+   reference; in y both tables follow the same trajectory independently (4.1).
+3. Every T_sv the camera takes the panel's absolute x position (if a camera sees the
+   panel, 5.2.2), quantised; after T_dv the offset ``e_x = x_r(t - T_dv) - x_p(t - T_dv)``
+   re-plans the trajectory from its current state ``(x_t, v_t, a_t)`` to the corrected
+   end point (Algorithm 6, lines 6-10).  Sign: the thesis writes the corrected end point
+   as ``x_d - e_x``; with ``e_x = x_r - x_p`` the belt must however travel *further* when
+   the panel lags (Figure 6.8: "the panel is behind the rubber belts and, therefore, the
+   trajectory is 1 mm longer"), so linesim uses ``x_d + e_x`` for the belt's end point,
+   i.e. the panel ends at ``x_d``.  Corrections smaller than ``update_deadband`` (the
+   camera resolution) are not re-planned.
+4. The action is positioned once the trajectories are finished, a camera sample taken
+   after that confirms the panel within ``tolerance`` of the target (6.4: "only after the
+   third absolute position measurement ... the controller actually realizes that the
+   panel is positioned correctly") and y is within ``tolerance``; it ends ``settling_time``
+   later (6.2), when the controllers are switched off for patching.  Where no camera sees
+   the panel (or the camera is disabled, or the table is empty) the encoder is all the
+   plant knows, and it confirms x instead (assumption).
+
+``fidelity="kinematic"`` skips the integration: ``duration = max(T_x, T_y) +
+settling_time`` with the time-optimal trajectory times, errors zero, no updates.
+
+Coordinates: ``x`` is the panel's front end in robot coordinates (5.2.2: the camera sees
+the panel while ``[x - L, x]`` overlaps its range), ``y`` its lateral position.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+from linesim.config.control import ControlParams
+from linesim.control import _kernel as K
+from linesim.control.friction import belt_coefficients, slide_coefficients
+from linesim.motion import p2p_duration_scalar
+
+Mode = Literal["table1", "table2", "coupled", "empty1", "empty2"]
+Fidelity = Literal["dynamic", "kinematic"]
+
+_MODES = {
+    "table1": K.MODE_TABLE1,
+    "table2": K.MODE_TABLE2,
+    "coupled": K.MODE_COUPLED,
+    "empty1": K.MODE_EMPTY1,
+    "empty2": K.MODE_EMPTY2,
+}
+
+__all__ = ["PositioningResult", "simulate_positioning", "TRACE_COLUMNS"]
+
+TRACE_COLUMNS = K.TRACE_COLUMNS
+
+
+@dataclass(frozen=True)
+class PositioningResult:
+    """Outcome of one positioning action.
+
+    Attributes
+    ----------
+    duration : float
+        [s] from the set point change until the controllers are switched off (positioned
+        plus settling), or ``max_duration`` if never confirmed.
+    error_x, error_y : float
+        [m] final true panel position minus target (belt position for an empty table).
+    updates : int
+        Trajectory updates made (re-plans after camera samples, Algorithm 6 line 9).
+    peak_torque_ratio, peak_force_ratio : float
+        Largest actual |M_r,i| / M_n and |F_r,i| / F_n over the action (NaN when
+        kinematic).
+    confirmed : bool
+        Whether the action was confirmed positioned (False: timed out).
+    trajectory_time : float
+        [s] end of the last trajectory (x or y), i.e. the ideal time without settling
+        and waiting for the camera when no update was needed.
+    positioned_time : float
+        [s] when the action was known positioned (NaN if never).
+    steps : int
+        Plant integration steps taken.
+    trace : pandas.DataFrame or None
+        With ``record=True``: one row per T_s, columns :data:`TRACE_COLUMNS` (time, the
+        trajectory x/v/a and y/v/a, belt and panel positions and velocities, slide
+        positions, torques, forces, slips, camera samples taken and used, updates, the
+        current end points); NaN where a quantity does not exist (inactive table, no
+        sample).
+    """
+
+    duration: float
+    error_x: float
+    error_y: float
+    updates: int
+    peak_torque_ratio: float
+    peak_force_ratio: float
+    confirmed: bool
+    trajectory_time: float
+    positioned_time: float
+    steps: int
+    trace: pd.DataFrame | None = None
+
+
+@lru_cache(maxsize=64)
+def _pack(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...], tuple[float, ...]]:
+    """Scalars of ``params`` as the kernel's vector, plus the two breakaway forces [N]."""
+    p = np.zeros(K.N_P)
+    tb, fr, ac, sl, cam = params.table, params.friction_x, params.actuator, params.slip, (
+        params.camera)
+    c, act, lim = params.controller, params.action, params.limits
+    r = tb.belt_radius
+    p[K.P_TS] = c.sample_time
+    p[K.P_SUB] = act.substeps
+    p[K.P_R] = r
+    p[K.P_JM] = tb.inertia_x / r**2
+    p[K.P_MR] = tb.slide_mass
+    p[K.P_MN] = ac.nominal_torque
+    p[K.P_FN] = ac.nominal_force
+    p[K.P_TX] = ac.time_constant_x
+    p[K.P_TY] = ac.time_constant_y
+    p[K.P_MLIM] = ac.torque_limit_ratio * ac.nominal_torque
+    p[K.P_FLIM] = ac.force_limit_ratio * ac.nominal_force
+    p[K.P_KX] = c.position_gain_x
+    p[K.P_KPX] = c.velocity_kp_x
+    p[K.P_KIX] = c.velocity_ki_x
+    p[K.P_KFFX] = c.feedforward_x
+    p[K.P_KY] = c.position_gain_y
+    p[K.P_KPY] = c.velocity_kp_y
+    p[K.P_KIY] = c.velocity_ki_y
+    p[K.P_KFFY] = c.feedforward_y
+    p[K.P_MPNOM] = c.nominal_panel_mass
+    p[K.P_QX] = 1.0 / c.encoder_resolution_x
+    p[K.P_QY] = 1.0 / c.encoder_resolution_y
+    p[K.P_DEADBAND] = c.update_deadband
+    p[K.P_VX], p[K.P_AX], p[K.P_JX] = lim.x.as_tuple()
+    p[K.P_VY], p[K.P_AY], p[K.P_JY] = lim.y.as_tuple()
+    p[K.P_SLIP_ON] = 1.0 if sl.enabled else 0.0
+    p[K.P_SLIP_CAP] = sl.max_slip / sl.clamping_pressure
+    p[K.P_SLIP_TF] = sl.filter_time
+    p[K.P_SLIP_BLEND] = sl.blend_power
+    p[K.P_NOISE] = sl.noise_ratio
+    p[K.P_CAM_ON] = 1.0 if cam.enabled else 0.0
+    p[K.P_TSV] = cam.sample_time
+    p[K.P_TDV] = cam.delay
+    p[K.P_QCAM] = cam.resolution
+    p[K.P_C1LO], p[K.P_C1HI] = cam.view_1
+    p[K.P_C2LO], p[K.P_C2HI] = cam.view_2
+    p[K.P_TOL] = act.tolerance
+    p[K.P_SETTLE] = act.settling_time
+    p[K.P_TMAX] = act.max_duration
+    p[K.P_FYS], p[K.P_FYC], p[K.P_FYVS], p[K.P_FYD] = slide_coefficients(params.friction_y)
+    normal = belt_coefficients(fr, tb, ac, fr.breakaway_ratio)
+    high = belt_coefficients(fr, tb, ac, fr.breakaway_ratio_high)
+    p[K.P_FXVS] = normal[2]
+    p.flags.writeable = False
+    return p, normal, high
+
+
+def _check_point(name: str, value: object) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (x, y) of numbers in m, got {value!r}") from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise ValueError(f"{name} must be finite, got {(x, y)!r}")
+    return x, y
+
+
+def simulate_positioning(
+    mode: Mode,
+    start: tuple[float, float],
+    target: tuple[float, float],
+    *,
+    panel_mass: float = 10.0,
+    panel_length: float = 2.0,
+    params: ControlParams | None = None,
+    fidelity: Fidelity = "dynamic",
+    rng: np.random.Generator | None = None,
+    record: bool = False,
+) -> PositioningResult:
+    """Simulate one positioning action of the panel from ``start`` to ``target``.
+
+    Parameters
+    ----------
+    mode : {"table1", "table2", "coupled", "empty1", "empty2"}
+        Which table(s) move the panel (5.2.1: one table alone, both coupled through the
+        panel); ``"empty1"``/``"empty2"`` move an empty table (the first mode of 5.2.1;
+        then ``start``/``target`` are the belt position and slide position).
+    start, target : (float, float)
+        Panel front end x and lateral y [m] in robot coordinates; the panel starts at rest.
+    panel_mass : float
+        [kg], 4 to 20 kg in the plant (Symbols chapter), nominal 10 kg.
+    panel_length : float
+        [m], decides which camera sees the panel (5.2.2).
+    params : ControlParams, optional
+        Every model and controller parameter; thesis defaults if omitted.
+    fidelity : {"dynamic", "kinematic"}
+        Integrate the 1 ms loop, or return the ideal trajectory time plus settling.
+    rng : numpy.random.Generator, optional
+        Draws the per-action variation (breakaway level per table, slip gains and noise,
+        camera clock phase).  Without one, the nominal values are used (deterministic).
+    record : bool
+        Return the 1 ms trace as a DataFrame (dynamic only).
+
+    Returns
+    -------
+    PositioningResult
+    """
+    if mode not in _MODES:
+        raise ValueError(f"mode must be one of {sorted(_MODES)}, got {mode!r}")
+    if fidelity not in ("dynamic", "kinematic"):
+        raise ValueError(f"fidelity must be 'dynamic' or 'kinematic', got {fidelity!r}")
+    x0, y0 = _check_point("start", start)
+    x1, y1 = _check_point("target", target)
+    if not (np.isfinite(panel_mass) and panel_mass > 0):
+        raise ValueError(f"panel_mass must be a positive finite mass in kg, got {panel_mass!r}")
+    if not (np.isfinite(panel_length) and panel_length > 0):
+        raise ValueError(
+            f"panel_length must be a positive finite length in m, got {panel_length!r}"
+        )
+    params = params or _DEFAULT
+    if not isinstance(params, ControlParams):
+        raise ValueError(f"params must be a ControlParams, got {type(params).__name__}")
+    act = params.action
+
+    if fidelity == "kinematic":
+        tx = p2p_duration_scalar(x1 - x0, *params.limits.x.as_tuple())
+        ty = p2p_duration_scalar(y1 - y0, *params.limits.y.as_tuple())
+        t_traj = max(tx, ty)
+        return PositioningResult(
+            duration=t_traj + act.settling_time, error_x=0.0, error_y=0.0, updates=0,
+            peak_torque_ratio=float("nan"), peak_force_ratio=float("nan"), confirmed=True,
+            trajectory_time=t_traj, positioned_time=t_traj, steps=0,
+        )
+
+    base, normal, high = _pack(params)
+    p = base.copy()
+    p[K.P_MP] = panel_mass
+    p[K.P_L] = panel_length
+    sl, fr, cam = params.slip, params.friction_x, params.camera
+    n_belts = 2 if mode == "coupled" else 1
+    p[K.P_SLIP_LOAD] = panel_mass / (sl.reference_mass * sl.clamping_pressure * n_belts)
+    tab = np.zeros((2, K.N_T))
+    scale = (1.0, fr.table2_scale)
+    gains = np.ones((2, 2))
+    if rng is not None:
+        high_draw = rng.random(2) < fr.high_breakaway_probability
+        gains = np.exp(sl.variation * rng.standard_normal((2, 2)))
+        tab[:, K.T_W:K.T_W + 3] = rng.standard_normal((2, 3)) / np.sqrt(3.0)
+        tab[:, K.T_OM:K.T_OM + 3] = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
+        tab[:, K.T_PH:K.T_PH + 3] = rng.uniform(0.0, 2 * np.pi, (2, 3))
+        phase = rng.uniform(0.0, cam.sample_time) if cam.random_phase else 0.0
+    else:
+        high_draw = np.zeros(2, dtype=bool)
+        phase = 0.0
+    p[K.P_CAM_PHASE] = phase
+    for i in range(2):
+        f_s, f_c, _, d = high if high_draw[i] else normal
+        tab[i, K.T_FS] = f_s * scale[i]
+        tab[i, K.T_FC] = f_c * scale[i]
+        tab[i, K.T_FD] = d * scale[i]
+        tab[i, K.T_GA] = sl.gain_accel * gains[i, 0]
+        tab[i, K.T_GB] = sl.gain_brake * gains[i, 1]
+
+    ts = params.controller.sample_time
+    n_rows = int(np.floor(act.max_duration / ts + 0.5)) + 2 if record else 1
+    trace = np.empty((n_rows, K.N_C))
+    out = np.zeros(K.N_R)
+    status = K.run_action(_MODES[mode], x0, y0, x1, y1, p, tab, record, trace, out)
+    if status < 0:
+        raise ValueError(
+            f"trajectory planning failed (status {status}) for the move from {start!r} to "
+            f"{target!r} with limits x={params.limits.x.as_tuple()}, "
+            f"y={params.limits.y.as_tuple()}"
+        )
+    df = None
+    if record:
+        df = pd.DataFrame(trace[: int(out[K.R_ROWS])], columns=list(K.TRACE_COLUMNS))
+        df["update"] = df["update"] > 0.5
+    return PositioningResult(
+        duration=float(out[K.R_DURATION]),
+        error_x=float(out[K.R_ERR_X]),
+        error_y=float(out[K.R_ERR_Y]),
+        updates=int(out[K.R_UPDATES]),
+        peak_torque_ratio=float(out[K.R_PEAK_M]),
+        peak_force_ratio=float(out[K.R_PEAK_F]),
+        confirmed=bool(out[K.R_CONFIRMED] > 0.5),
+        trajectory_time=float(out[K.R_T_TRAJ]),
+        positioned_time=float(out[K.R_T_POS]),
+        steps=int(out[K.R_STEPS]),
+        trace=df,
+    )
+
+
+_DEFAULT = ControlParams()
