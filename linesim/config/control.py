@@ -194,8 +194,8 @@ class ControllerParams(Model):
     feedforward_x: float = Field(1.0, ge=0, le=2, description="share of inertia FF (tuned)")
     position_gain_y: float = Field(40.0, gt=0, description="K_y [1/s] (tuned)")
     velocity_kp_y: float = Field(25.0, ge=0, description="[1/s] times nominal mass (tuned)")
-    velocity_ki_y: float = Field(300.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
-    feedforward_y: float = Field(0.6, ge=0, le=2, description="share of inertia FF (tuned)")
+    velocity_ki_y: float = Field(200.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
+    feedforward_y: float = Field(0.5, ge=0, le=2, description="share of inertia FF (tuned)")
     nominal_panel_mass: float = Field(10.0, gt=0, description="m_p [kg] in the FF, ch. 6")
     encoder_resolution_x: float = Field(
         5.4e4, gt=0, description="rho_xr [1/m] = 4096 i_x / (2 pi r_r), ch. 6"
@@ -211,6 +211,9 @@ class ActionParams(Model):
 
     tolerance: float = Field(1e-3, gt=0, description="[m] positioning accuracy, 6.3")
     settling_time: float = Field(0.5, ge=0, description="[s] after positioning, 6.2")
+    rest_velocity: float = Field(
+        0.01, gt=0, description="[m/s] an axis counts as positioned below this speed (assumption)"
+    )
     max_duration: float = Field(10.0, gt=0, description="[s] give up (not confirmed) after")
     substeps: int = Field(1, ge=1, le=50, description="plant integration steps per T_s")
 

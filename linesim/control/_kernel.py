@@ -93,7 +93,8 @@ P_FYC = 50
 P_FYVS = 51
 P_FYD = 52
 P_FXVS = 53
-N_P = 54
+P_VREST = 54
+N_P = 55
 
 # --- per-table parameter indices (rows: table 1, table 2) --------------------------------
 T_FS = 0  # breakaway force [N]
@@ -259,6 +260,7 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
     q_avail = np.zeros(_QUEUE, dtype=np.int64)
     q_xp = np.zeros(_QUEUE)
     q_xr = np.zeros(_QUEUE)
+    q_taken = np.zeros(_QUEUE)  # capture time [s]
     q_head = 0
     q_len = 0
     sv_steps = max(int(np.floor(p[P_TSV] / ts + 0.5)), 1)
@@ -301,16 +303,18 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                     q_avail[slot] = k + dv_steps
                     q_xp[slot] = _quantise(x_p, p[P_QCAM])
                     q_xr[slot] = xr_meas
+                    q_taken[slot] = t
                     q_len += 1
                     cam_sample = q_xp[slot]
             while q_len > 0 and q_avail[q_head] <= k:
                 xp_meas = q_xp[q_head]
                 e_x = q_xr[q_head] - xp_meas  # e_x(t - T_dv) = x_r - x_p, line 7
+                taken = q_taken[q_head]
                 q_head = (q_head + 1) % _QUEUE
                 q_len -= 1
                 cam_used = xp_meas
-                if x_done and abs(xp_meas - x_goal) <= tol:
-                    x_confirmed = True  # a sample after the trajectory confirms (6.4)
+                if taken >= tx0 + tx_len - 1e-9 and abs(xp_meas - x_goal) <= tol:
+                    x_confirmed = True  # a sample taken after the trajectory confirms (6.4)
                     continue
                 x_confirmed = False
                 # corrected end point: the belt has to go e_x further than the panel must
@@ -330,14 +334,20 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                     positioned = False
         if not cam_on or not visible:
             # no absolute measurement: the plant only knows the encoder (assumption)
-            x_confirmed = x_done and abs(xr_meas - x_target) <= tol
+            x_confirmed = (x_done and abs(xr_meas - x_target) <= tol
+                           and abs(vq) <= p[P_VREST])
 
         # ---- end of the action: positioned, then settling (6.2) ------------------------
-        if not positioned and x_confirmed and y_done and abs(y_meas - y_goal) <= tol:
+        y_ok = y_done and abs(y_meas - y_goal) <= tol and abs(vy) <= p[P_VREST]
+        if not positioned and x_confirmed and y_ok:
             positioned = True
             t_pos = t
         if positioned and t >= t_pos + p[P_SETTLE] - 1e-12:
-            status = OK
+            # the controllers are switched off only if the encoders still agree (assumption)
+            if y_ok and abs(xr_meas - x_target) <= tol:
+                status = OK
+            else:
+                positioned = False
         # ---- position controllers (Figure 4.1): v_ref = v_t - e_v, e_v = K (x_r - x_t) -
         vref_x = vt - p[P_KX] * (xr_meas - xt)
         vref_y = vyt - p[P_KY] * (y_meas - yt)
