@@ -6,6 +6,7 @@ own module (``motion``, ``placement``, ``panels``, ``path``, ``control``, ``robo
 nothing else from linesim, so every layer may read its defaults from here.
 """
 
+from linesim.config.control import ControlParams
 from linesim.config.loader import ConfigError, load_model, parse_model
 from linesim.config.motion import AxisLimits, RobotLimits
 from linesim.config.path import (
@@ -28,6 +29,7 @@ __all__ = [
     "ProgramConfig",
     "RecedingHorizonConfig",
     "ConfigError",
+    "ControlParams",
     "PanelGeneratorConfig",
     "PlacementConfig",
     "RobotConfig",
