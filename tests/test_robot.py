@@ -221,7 +221,7 @@ def test_zones():
 
 
 def test_patch_order_leaving_a_zone_is_rejected():
-    with pytest.raises(ValueError, match=r"patch 1 at x = 0.1 m belongs to table1"):
+    with pytest.raises(ValueError, match=r"patch 1 at x=0.100 m belongs to zone .table1., after a patch of zone .coupled."):
         job_from_patches("a", 2.0, 0.515, 10.0, [(1.0, 0.2), (0.1, 0.2)])
 
 

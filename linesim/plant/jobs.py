@@ -1,26 +1,50 @@
-"""From a panel side's patch list to the steps the robot executes (5.1, 2.4).
+"""From a panel side's processing program to the steps the robot executes (5.1, 2.4).
 
-The zones of 5.1: a patch whose panel position ``x`` is below ``x_ho`` is done by XY-Table 1
-alone, one above ``L - x_ho`` by XY-Table 2 alone, the rest coupled.  Handover Position 1 is
-``(x_ho, y_{i-1})``, Handover Position 2 ``(L - x_ho, y_{i-1})`` and the Move-Out Position
-``(L + x_lb21, y_cnv2)`` (5.1, Symbols chapter "Process logic control").
+The program (:class:`linesim.optimize.Program`) already holds the zones of 5.1 (table 1
+alone below ``x_ho``, coupled, table 2 alone above ``L - x_ho``), the handover and move-out
+positions and the targets in robot coordinates; this module only translates its moves.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-from linesim.config import RobotConfig
-from linesim.plant.robot import Mode, RobotJob, RobotStep
+from linesim.config import ProgramConfig, RobotConfig
+from linesim.optimize import Program, program_from_patches
+from linesim.optimize.program import zone_of
+from linesim.plant.robot import RobotJob, RobotStep
+
+__all__ = ["job_from_patches", "job_from_program", "zone_of"]
+
+_KINDS = {"patch": "patch", "handover1": "ho1", "handover2": "ho2", "move_out": "move_out"}
 
 
-def zone_of(x: float, length: float, x_ho: float) -> Mode:
-    """Which table(s) carry out a patch at panel position ``x`` (5.1)."""
-    if x < x_ho:
-        return "table1"
-    if x > length - x_ho:
-        return "table2"
-    return "coupled"
+def job_from_program(program: Program, mass: float, *, cfg: RobotConfig | None = None
+                     ) -> RobotJob:
+    """The robot job of an accepted ``program`` for a panel of ``mass`` [kg]."""
+    if not program.accepted:
+        raise ValueError(f"panel {program.panel_id} side {program.side}: the program was "
+                         f"rejected ({program.reason}); it cannot be processed")
+    cfg = cfg or RobotConfig()
+    steps: list[RobotStep] = []
+    k = 0
+    for move in program.moves:
+        if move.kind == "feed_in":
+            continue
+        kind = _KINDS[move.kind]
+        x, y = move.target
+        if kind == "patch":
+            steps.append(RobotStep("patch", x, y, move.tables, patch=k,
+                                   panel_xy=tuple(move.panel_xy)))
+            k += 1
+        else:
+            steps.append(RobotStep(kind, x, y, move.tables))
+    ho1 = next(s for s in steps if s.kind == "ho1")
+    if not ho1.x > cfg.x_lb21:
+        raise ValueError(f"panel {program.panel_id}: Handover Position 1 at x = {ho1.x} m must "
+                         f"exceed x_lb21 = {cfg.x_lb21} m so that XY-Table 2 can clamp it")
+    return RobotJob(program.panel_id, program.side, program.length, program.width, mass,
+                    tuple(steps))
 
 
 def job_from_patches(
@@ -36,42 +60,17 @@ def job_from_patches(
 ) -> RobotJob:
     """A robot job that visits ``patches`` (panel coordinates [m]) in the given order.
 
-    Raises ``ValueError`` naming the patch if the order leaves a zone and comes back
-    (the state machines of 5.1 pass the zones once, table 1 - coupled - table 2).
+    The program comes from :func:`linesim.optimize.program_from_patches`, which raises
+    ``ValueError`` naming the patch if the order leaves a zone and comes back.
     """
     cfg = cfg or RobotConfig()
-    if not 2 * x_ho < length:
-        raise ValueError(f"panel {panel}: x_ho = {x_ho} m leaves no coupled zone on a "
-                         f"{length} m panel (needs 2 x_ho < L)")
     if not x_ho > cfg.x_lb21:
         raise ValueError(f"x_ho = {x_ho} m must exceed x_lb21 = {cfg.x_lb21} m so that "
                          "XY-Table 2 can clamp the panel at Handover Position 1")
-    rank = {"table1": 0, "coupled": 1, "table2": 2}
-    steps: list[RobotStep] = []
-    y_prev = cfg.y_cnv1
-    current = 0
     for k, (x_pi, y_pi) in enumerate(patches):
         if not (0.0 <= x_pi <= length and 0.0 <= y_pi <= width):
             raise ValueError(f"panel {panel}: patch {k} at ({x_pi}, {y_pi}) lies outside the "
                              f"{length} x {width} m panel")
-        mode = zone_of(x_pi, length, x_ho)
-        if rank[mode] < current:
-            raise ValueError(f"panel {panel}: patch {k} at x = {x_pi} m belongs to {mode}, "
-                             "but the order has already left that zone")
-        while current < rank[mode]:
-            steps.append(_handover(current, length, x_ho, y_prev))
-            current += 1
-        y_r = width - y_pi  # eq. (2.4) with rho-y = 0
-        steps.append(RobotStep("patch", x_pi, y_r, mode, patch=k, panel_xy=(x_pi, y_pi)))
-        y_prev = y_r
-    while current < 2:
-        steps.append(_handover(current, length, x_ho, y_prev))
-        current += 1
-    steps.append(RobotStep("move_out", length + cfg.x_lb21, cfg.y_cnv2, "table2"))
-    return RobotJob(panel, side, length, width, mass, tuple(steps))
-
-
-def _handover(zone: int, length: float, x_ho: float, y_prev: float) -> RobotStep:
-    if zone == 0:
-        return RobotStep("ho1", x_ho, y_prev, "table1")
-    return RobotStep("ho2", length - x_ho, y_prev, "coupled")
+    pcfg = ProgramConfig(x_ho=x_ho, y_cnv1=cfg.y_cnv1, y_cnv2=cfg.y_cnv2, x_lb21=cfg.x_lb21)
+    program = program_from_patches(length, width, patches, pcfg, panel_id=panel, side=side)
+    return job_from_program(program, mass, cfg=cfg)

@@ -277,12 +277,22 @@ class Robot:
         self._t1_release = False
         self._feeding: PanelOnLine | None = None  # the panel Conveyor 1 last fed to table 1
         self.in_count = 0
+        self._flow_state = -1
         self._procs = [env.process(self._table1()), env.process(self._table2()),
                        env.process(self._watchdog())]
         for machine in (self.t1, self.t2):
             machine.enter(machine.states(0))
+        self._flow("starved")
 
     # -- helpers -------------------------------------------------------------------------
+    def _flow(self, what: str) -> None:
+        """Robot-level flow state for blocking / starving KPIs (0 working, 1 starved,
+        2 blocked: Conveyor 2 cannot hand the previous panel on)."""
+        code = {"working": 0, "starved": 1, "blocked": 2}[what]
+        if code != self._flow_state:
+            self._flow_state = code
+            self.log.state(self.env.now, f"{self.name}.flow", code, what)
+
     def panel_number(self, panel: PanelOnLine | None) -> int:
         if panel is None:
             return 0
@@ -296,6 +306,10 @@ class Robot:
     def wait_until(self, predicate: Callable[[], bool]) -> Generator:
         while not predicate():
             yield self._change
+
+    def has_space(self, capacity: int = 1) -> bool:
+        """Whether Conveyor 1 can take another panel (``capacity`` waiting panels)."""
+        return len(self.queue) < capacity
 
     @property
     def busy(self) -> bool:
@@ -444,8 +458,11 @@ class Robot:
             yield from m.set_clamped(False)
             yield from m.set_elevated(False)
             yield env.timeout(self._empty_move(m, cfg.y_cnv1))
+            if not self.queue:  # XY-Table 1 waits for a panel: the robot's input starves
+                self._flow("starved")
             while not self.queue:
                 yield self._arrival
+            self._flow("working")
             panel = self.queue[0]
             yield from self._feed_in_interlock(panel)
             # Conveyor 1 runs: the head panel moves to LB13 (Feed-In State's stop, 5.1);
@@ -558,6 +575,10 @@ class Robot:
                 yield from self._patch(m, panel, step, "table2")
             yield from self.wait_until(lambda: panel.rear >= cfg.x_lb21 - POSITION_TOLERANCE)
             panel.next_step += 1
+            if self.outfeed:  # Conveyor 2 still holds the previous panel: blocked
+                self._flow("blocked")
+                yield from self.wait_until(lambda: not self.outfeed)
+                self._flow("working")
             # Move-Out State: return data, lower, belts and Conveyor 2 move the panel out
             m.enter(Table2State.MOVE_OUT)
             if self.on_move_out is not None:
@@ -576,6 +597,10 @@ class Robot:
         """Conveyor 2 carries the panel on until it is clear of the robot."""
         x_to = self.cfg.x_lb23 + self.cfg.outfeed_clearance + panel.job.length
         yield self.env.timeout(self._conveyor_move(panel, x_to, "conveyor2"))
+        if self.on_leave is not None:
+            res = self.on_leave(panel.job)  # downstream may make the panel wait here
+            if isinstance(res, simpy.events.Event):
+                yield res
         self.outfeed.remove(panel)
         panel.left = self.env.now
         self.finished.append(panel)
@@ -585,8 +610,6 @@ class Robot:
                      width=job.width, mass=job.mass, arrived=panel.arrived,
                      entered=panel.entered, left=panel.left)
         self.changed()
-        if self.on_leave is not None:
-            self.on_leave(panel.job)
 
     # -- watchdog ----------------------------------------------------------------------
     def _watchdog(self) -> Generator:
