@@ -107,7 +107,7 @@ def check_invariants(jobs: list[RobotJob], run, cfg: RobotConfig | None = None) 
     # panels never overlap along the line (front of a later panel behind the rear of the
     # one ahead), in feed order
     order = [j.panel for j in jobs]
-    left_at = dict(zip(frames["panels"]["panel"], frames["panels"]["left"], strict=True))
+    left_at = dict(zip(frames["sides"]["panel"], frames["sides"]["left"], strict=True))
     for a, b in zip(order, order[1:], strict=False):
         on_line = t < left_at[a]  # until ``a`` has left on Conveyor 2
         gap = (fronts[a] - lengths[a]) - fronts[b]
@@ -123,7 +123,7 @@ def check_invariants(jobs: list[RobotJob], run, cfg: RobotConfig | None = None) 
     p = patches.sort_values("start")
     assert (p["start"].to_numpy()[1:] >= p["end"].to_numpy()[:-1] - 1e-12).all()
     # every panel that enters leaves, in order
-    left = frames["panels"].sort_values("left")
+    left = frames["sides"].sort_values("left")
     assert left["panel"].tolist() == order
     # XY-Table 2 clamps only after the handshake: while in Coupled Enter, with table 1
     # holding the same panel positioned at Handover Position 1

@@ -336,7 +336,7 @@ class Robot:
         self.queue.append(panel)
         self.in_count += 1
         self.log.event(self.env.now, self.name, "arrive", job.panel)
-        self.log.add("motion", panel=job.panel, start=self.env.now, end=self.env.now, t_move=0.0,
+        self.log.add("motion", station=self.name, panel=job.panel, start=self.env.now, end=self.env.now, t_move=0.0,
                      x0=x, x1=x, y0=panel.y, y1=panel.y, profile="none", by="conveyor1")
         ev, self._arrival = self._arrival, self.env.event()
         ev.succeed()
@@ -348,7 +348,7 @@ class Robot:
         """Record a conveyor-speed move of ``panel`` to ``x_to``; return its duration."""
         d = x_to - panel.x
         dur = conveyor_duration(d, self.cfg.conveyor_velocity, self.cfg.conveyor_rise_time)
-        self.log.add("motion", panel=panel.id, start=self.env.now, end=self.env.now + dur,
+        self.log.add("motion", station=self.name, panel=panel.id, start=self.env.now, end=self.env.now + dur,
                      t_move=dur, x0=panel.x, x1=x_to, y0=panel.y, y1=panel.y,
                      profile="conveyor", by=by)
         panel.x = x_to
@@ -386,9 +386,9 @@ class Robot:
         tx = float(p2p_duration(x_true - panel.x, *self.limits.x.as_tuple()))
         ty = float(p2p_duration(y_true - panel.y, *self.limits.y.as_tuple()))
         t_move = min(max(tx, ty), res.duration)
-        self.log.add("motion", panel=panel.id, start=t0, end=t0 + res.duration, t_move=t_move,
+        self.log.add("motion", station=self.name, panel=panel.id, start=t0, end=t0 + res.duration, t_move=t_move,
                      x0=panel.x, x1=x_true, y0=panel.y, y1=y_true, profile="p2p", by=step.mode)
-        self.log.add("positioning", panel=panel.id, side=panel.job.side, step=index,
+        self.log.add("positioning", station=self.name, panel=panel.id, side=panel.job.side, step=index,
                      kind=step.kind, mode=step.mode, start=t0, duration=res.duration,
                      error_x=res.error_x, error_y=res.error_y, updates=res.updates)
         yield self.env.timeout(res.duration)
@@ -446,7 +446,7 @@ class Robot:
             self.log.signal(self.env.now, f"{self.name}.tool.trg", 0.0)
         panel.done.append(step.patch if step.patch is not None else -1)
         x_pi, y_pi = step.panel_xy if step.panel_xy is not None else (step.x, float("nan"))
-        self.log.add("patches", panel=panel.id, side=panel.job.side, order=step.patch,
+        self.log.add("patches", station=self.name, panel=panel.id, side=panel.job.side, order=step.patch,
                      x=x_pi, y=y_pi, done_by=done_by, start=t0, end=self.env.now)
 
     # -- XY-Table 1 (5.1) -------------------------------------------------------------
@@ -606,7 +606,8 @@ class Robot:
         self.finished.append(panel)
         self.log.event(self.env.now, self.name, "leave", panel.id)
         job = panel.job
-        self.log.add("panels", panel=job.panel, side=job.side, length=job.length,
+        self.log.add("sides", panel=job.panel, side=job.side, station=self.name,
+                     length=job.length,
                      width=job.width, mass=job.mass, arrived=panel.arrived,
                      entered=panel.entered, left=panel.left)
         self.changed()

@@ -44,12 +44,16 @@ def _p2p_distance(t: NDArray, d: float, v: float, a: float, j: float) -> NDArray
 
 def panel_positions(motion: pd.DataFrame, panel: str, t: NDArray, *,
                     cfg: RobotConfig | None = None,
-                    limits: RobotLimits | None = None) -> NDArray:
-    """Front-end x [m] of ``panel`` at the times ``t``; NaN before it arrives."""
+                    limits: RobotLimits | None = None, station: str | None = None) -> NDArray:
+    """Front-end x [m] of ``panel`` at the times ``t`` in the coordinates of ``station``
+    (every station's rows if None); NaN before it arrives."""
     cfg = cfg or RobotConfig()
     limits = limits or RobotLimits()
     t = np.asarray(t, dtype=float)
-    segs = motion[motion["panel"] == panel].sort_values("start", kind="stable")
+    sel = motion["panel"] == panel
+    if station is not None:
+        sel &= motion["station"] == station
+    segs = motion[sel].sort_values("start", kind="stable")
     x = np.full_like(t, np.nan)
     for row in segs.itertuples(index=False):
         d = row.x1 - row.x0
@@ -76,13 +80,14 @@ def sensor_signals(frames: dict[str, pd.DataFrame], *, cfg: RobotConfig | None =
     """
     cfg = cfg or RobotConfig()
     motion = frames["motion"]
+    motion = motion[motion["station"] == robot]
     if motion.empty:
         empty_lb = pd.DataFrame(columns=["time", "barrier", "value"])
         return {"light_barriers": empty_lb,
                 "cameras": pd.DataFrame(columns=["camera", "panel", "start", "end"])}
     t_end = float(motion["end"].max())
     t = np.arange(0.0, t_end + dt, dt)
-    lengths = _panel_lengths(frames)
+    lengths = _panel_lengths(frames, robot)
     fronts = {p: panel_positions(motion, p, t, cfg=cfg, limits=limits) for p in lengths}
     barriers = {"lb11": cfg.x_lb11, "lb12": cfg.x_lb12, "lb13": cfg.x_lb13,
                 "lb21": cfg.x_lb21, "lb22": cfg.x_lb22, "lb23": cfg.x_lb23}
@@ -103,10 +108,11 @@ def sensor_signals(frames: dict[str, pd.DataFrame], *, cfg: RobotConfig | None =
             "cameras": pd.DataFrame(cams, columns=["camera", "panel", "start", "end"])}
 
 
-def _panel_lengths(frames: dict[str, pd.DataFrame]) -> dict[str, float]:
-    panels = frames.get("panels")
+def _panel_lengths(frames: dict[str, pd.DataFrame], robot: str) -> dict[str, float]:
+    panels = frames.get("sides")
     if panels is None or panels.empty:
-        raise KeyError("sensor_signals needs a 'panels' table with the panel lengths")
+        raise KeyError("sensor_signals needs a 'sides' table with the panel lengths")
+    panels = panels[panels["station"] == robot]
     return dict(zip(panels["panel"], panels["length"], strict=True))
 
 

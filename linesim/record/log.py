@@ -21,12 +21,17 @@ SCHEMA: dict[str, tuple[str, ...]] = {
     "signals": ("time", "signal", "value"),
     # panel motion segments in robot coordinates (x = front end); the panel follows a
     # rest-to-rest profile of kind ``profile`` over [start, start + t_move], then rests
-    "motion": ("panel", "start", "end", "t_move", "x0", "x1", "y0", "y1", "profile", "by"),
-    # one row per panel (side) that went through a station, written when it leaves
-    "panels": ("panel", "side", "length", "width", "mass", "arrived", "entered", "left"),
-    "patches": ("panel", "side", "order", "x", "y", "done_by", "start", "end"),
+    "motion": ("station", "panel", "start", "end", "t_move", "x0", "x1", "y0", "y1", "profile", "by"),
+    # one row per panel side that went through a robot, written when it leaves
+    "sides": ("panel", "side", "station", "length", "width", "mass", "arrived", "entered",
+              "left"),
+    # one row per panel that entered the plant (the scanner took it), written at the end
+    "panels": ("panel", "length", "width", "thickness", "mass", "area", "defects_top",
+               "defects_bottom", "patches_top", "patches_bottom", "scanned", "finished",
+               "fate", "reason", "line"),
+    "patches": ("station", "panel", "side", "order", "x", "y", "done_by", "start", "end"),
     "positioning": (
-        "panel", "side", "step", "kind", "mode", "start", "duration",
+        "station", "panel", "side", "step", "kind", "mode", "start", "duration",
         "error_x", "error_y", "updates",
     ),
     "events": ("time", "component", "event", "panel", "detail"),
@@ -75,6 +80,6 @@ class EventLog:
         out: dict[str, pd.DataFrame] = {}
         for table, cols in SCHEMA.items():
             df = pd.DataFrame(self._rows.get(table, []), columns=list(cols))
-            key = next(k for k in ("start", "time", "arrived") if k in cols)
+            key = next(k for k in ("start", "time", "arrived", "scanned") if k in cols)
             out[table] = df.sort_values(key, kind="stable").reset_index(drop=True)
         return out
