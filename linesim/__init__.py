@@ -16,4 +16,13 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__"]
+__all__ = ["__version__", "run"]
+
+
+def __getattr__(name: str):
+    # ``linesim.run`` without importing the whole stack at ``import linesim``
+    if name == "run":
+        from linesim.api import run
+
+        return run
+    raise AttributeError(f"module 'linesim' has no attribute {name!r}")

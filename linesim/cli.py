@@ -16,10 +16,42 @@ from linesim import __version__
 #: Subcommands planned but not yet part of this version, shown in ``--help`` so that
 #: users know where the tool is going rather than guessing.
 PLANNED = {
-    "run": "simulate a plant layout (YAML) for a shift",
     "sweep": "run a what-if study on Dask",
-    "report": "regenerate the report of a results store",
 }
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from linesim.api import run
+    from linesim.config import ConfigError
+
+    try:
+        res = run(args.config, hours=args.hours, panels=args.panels, seed=args.seed,
+                  fidelity=args.fidelity, out=args.out, progress=not args.quiet,
+                  cache=False if args.no_cache else True)
+    except (ConfigError, FileNotFoundError) as exc:
+        print(f"linesim run: {exc}", file=sys.stderr)
+        return 2
+    k = res.kpis
+    th = k["throughput"]
+    print(f"{'interrupted: ' if res.interrupted else ''}"
+          f"{k['simulated_seconds'] / 3600:.2f} h simulated in {k['wall_seconds']:.1f} s: "
+          f"{th['panels_per_hour']:.1f} panels/h, {th['patches_per_hour']:.0f} patches/h "
+          f"after warm-up; bottleneck {k['bottleneck']['component']}")
+    for name, path in res.files.items():
+        print(f"  {name}: {path}")
+    return 130 if res.interrupted else 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from linesim.report import report_from_store
+
+    try:
+        path = report_from_store(args.dir)
+    except FileNotFoundError as exc:
+        print(f"linesim report: {exc}", file=sys.stderr)
+        return 2
+    print(path)
+    return 0
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
@@ -48,6 +80,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"linesim {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p_run = sub.add_parser("run", help="simulate a plant layout (YAML) and write its results")
+    p_run.add_argument("config", nargs="?", default=None,
+                       help="layout file or shipped layout name (default: envisaged)")
+    g = p_run.add_mutually_exclusive_group()
+    g.add_argument("--hours", type=float, help="simulated hours (default: the layout's)")
+    g.add_argument("--panels", type=int, help="stop after this many panels have left")
+    p_run.add_argument("--seed", type=int, help="random seed (default: the layout's)")
+    p_run.add_argument("--fidelity", choices=["kinematic", "dynamic"])
+    p_run.add_argument("--out", default="out", help="output folder (default: ./out)")
+    p_run.add_argument("--no-cache", action="store_true", help="do not use the program cache")
+    p_run.add_argument("--quiet", action="store_true", help="no progress bar")
+    p_run.set_defaults(func=_cmd_run)
+
+    p_rep = sub.add_parser("report", help="regenerate the report from a results store")
+    p_rep.add_argument("dir", help="output folder of a run (holds results.sqlite)")
+    p_rep.set_defaults(func=_cmd_report)
 
     p_fig = sub.add_parser("figures", help="regenerate the thesis figures as PNG")
     p_fig.add_argument("names", nargs="*", help="figure names (default: all); see --list")

@@ -22,11 +22,8 @@ _CACHE: dict[str, tuple[RobotScenario, RobotRun, dict[str, pd.DataFrame]]] = {}
 
 
 def fig5_3_scenario_path() -> Path:
-    """The shipped ``configs/fig5_3.yaml`` (source tree) or its packaged copy."""
-    here = Path(__file__).resolve().parents[2] / "configs" / "fig5_3.yaml"
-    if here.exists():
-        return here
-    return Path(str(resources.files("linesim") / "data" / "fig5_3.yaml"))
+    """The shipped ``fig5_3.yaml`` (``linesim/layouts/``, linked from ``configs/``)."""
+    return Path(str(resources.files("linesim") / "layouts" / "fig5_3.yaml"))
 
 
 def _run(positioner=None) -> tuple[RobotScenario, RobotRun, dict[str, pd.DataFrame]]:

@@ -16,6 +16,7 @@ import os
 import sqlite3
 import time
 from collections.abc import Callable, Iterable, Sequence
+from typing import Any, Protocol
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import partial
@@ -24,7 +25,7 @@ from pathlib import Path
 from linesim.config.plant import OptimizerConfig
 from linesim.optimize import Program, build_program, place_patches, sanity_check
 from linesim.panels import Panel
-from linesim.panels.io import panel_to_dict
+from linesim.panels.io import PanelDataError, panel_to_dict
 
 #: Bump when the program computation changes in a way that invalidates cached programs.
 CACHE_VERSION = 1
@@ -59,9 +60,9 @@ def compute_program(panel: Panel, side: str, optimizer: OptimizerConfig) -> Comp
     try:
         program = build_program(panel, side, optimizer.program, placer=_place,
                                 sanity=sanity_check)
-    except ValueError as exc:  # bad panel data: the side cannot be processed
+    except PanelDataError as exc:  # bad panel data: the side cannot be processed
         program = Program(panel.id, side, float(panel.length), float(panel.width), False,
-                          f"optimisation failed: {exc}")
+                          f"bad panel data: {exc}")
     return ComputedProgram(program, time.perf_counter() - t0)
 
 
@@ -174,3 +175,85 @@ def _collect(rows, keys, result) -> list[tuple[str, ComputedProgram]]:
         result[(pid, side)] = c
         new.append((keys[(pid, side)], c))
     return new
+
+
+class ProgramSource(Protocol):
+    def get(self, panel_id: str) -> dict[str, ComputedProgram]: ...
+
+
+class StaticPrograms:
+    """A program source over precomputed programs by ``(panel id, side)``."""
+
+    def __init__(self, programs: dict[tuple[str, str], ComputedProgram]) -> None:
+        self.ready = programs
+
+    def get(self, panel_id: str) -> dict[str, ComputedProgram]:
+        return {s: c for (pid, s), c in self.ready.items() if pid == panel_id}
+
+
+class ProgramProvider:
+    """Programs on demand, computed ahead in worker processes, in the order panels come.
+
+    Every panel not in the cache is queued for the pool at once, in scan order; the
+    simulation asks :meth:`get` as the scanner takes a panel and waits only if the workers
+    have not got that far.  Programs of panels the run never reaches are cancelled on
+    :meth:`close`, so a short run does not pay for a long stock.
+    """
+
+    def __init__(self, panels: Sequence[Panel], sides: Sequence[str],
+                 optimizer: OptimizerConfig, *, cache: ProgramCache | None = None,
+                 workers: int = 0, chunk: int = 4) -> None:
+        self.sides = tuple(sides)
+        self.optimizer = optimizer
+        self.cache = cache
+        self.keys = {(p.id, s): program_key(p, s, optimizer) for p in panels for s in sides}
+        found = cache.get_many(self.keys.values()) if cache is not None else {}
+        self.ready: dict[tuple[str, str], ComputedProgram] = {}
+        for pk, key in self.keys.items():
+            if key in found:
+                self.ready[pk] = found[key]
+        self.hits = len(self.ready)
+        self._new: list[tuple[str, ComputedProgram]] = []
+        todo = [(p, s) for p in panels for s in sides if (p.id, s) not in self.ready]
+        n_workers = (os.cpu_count() or 1) if workers == 0 else workers
+        self._pool: ProcessPoolExecutor | None = None
+        self._futures: dict[str, Any] = {}
+        self._pending: dict[str, list[tuple[Panel, str]]] = {}
+        if todo and n_workers > 1:
+            self._pool = ProcessPoolExecutor(max_workers=n_workers)
+            for i in range(0, len(todo), chunk):
+                items = todo[i:i + chunk]
+                fut = self._pool.submit(_compute_many, items, optimizer)
+                for p, _ in items:
+                    self._futures[p.id] = fut
+        else:
+            for p, s in todo:
+                self._pending.setdefault(p.id, []).append((p, s))
+        self.computed = 0
+
+    def get(self, panel_id: str) -> dict[str, ComputedProgram]:
+        """The programs of every side of the panel (computing or waiting if needed)."""
+        if any((panel_id, s) not in self.ready for s in self.sides):
+            if panel_id in self._futures:
+                rows = self._futures[panel_id].result()
+            else:
+                rows = _compute_many(self._pending.pop(panel_id), self.optimizer)
+            self._new.extend(_collect(rows, self.keys, self.ready))
+            self.computed += len(rows)
+        return {s: self.ready[(panel_id, s)] for s in self.sides}
+
+    def close(self) -> None:
+        """Cancel what is not needed any more and store the new programs in the cache."""
+        if self._pool is not None:
+            # keep what the workers already finished
+            for fut in set(self._futures.values()):
+                if fut.done() and not fut.cancelled() and fut.exception() is None:
+                    for pid, side, prog, wall in fut.result():
+                        if (pid, side) not in self.ready:
+                            self._new.extend(_collect([(pid, side, prog, wall)], self.keys,
+                                                      self.ready))
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        if self.cache is not None and self._new:
+            self.cache.put_many(self._new)
+        self._new = []

@@ -277,6 +277,7 @@ class Robot:
         self._t1_release = False
         self._feeding: PanelOnLine | None = None  # the panel Conveyor 1 last fed to table 1
         self.in_count = 0
+        self.reserved_inbound = 0  # panels on their way to Conveyor 1 (plant transfers)
         self._flow_state = -1
         self._procs = [env.process(self._table1()), env.process(self._table2()),
                        env.process(self._watchdog())]
@@ -308,8 +309,9 @@ class Robot:
             yield self._change
 
     def has_space(self, capacity: int = 1) -> bool:
-        """Whether Conveyor 1 can take another panel (``capacity`` waiting panels)."""
-        return len(self.queue) < capacity
+        """Whether Conveyor 1 can take another panel (``capacity`` waiting panels,
+        counting those already on their way here)."""
+        return len(self.queue) + self.reserved_inbound < capacity
 
     @property
     def busy(self) -> bool:

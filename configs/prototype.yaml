@@ -1,0 +1,1 @@
+../linesim/layouts/prototype.yaml

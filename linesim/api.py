@@ -1,0 +1,282 @@
+"""``linesim.run``: simulate a plant layout and write its results (the product's main job).
+
+The run: load and validate the layout, make the panels (synthetic, seeded, or from a file),
+compute every side's program (cached, in worker processes, ahead of the clock), simulate,
+then write the results store (SQLite), a Parquet export of the event and state tables,
+the KPI summary as JSON, and the report.  Nothing is written before the layout is valid;
+an interrupted run (Ctrl-C) stops cleanly and keeps what it simulated.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from linesim import __version__
+from linesim.config import load_model
+from linesim.config.plant import PlantLayout
+
+DEFAULT_LAYOUT = "envisaged.yaml"
+
+
+def shipped_layouts() -> dict[str, Path]:
+    """The layouts shipped with linesim, by file name."""
+    folder = resources.files("linesim") / "layouts"
+    return {p.name: Path(str(p)) for p in folder.iterdir() if p.name.endswith(".yaml")}
+
+
+def resolve_layout(config: str | os.PathLike | PlantLayout | None) -> tuple[PlantLayout, str]:
+    """A validated layout from a path, a shipped layout name, or a loaded layout."""
+    if isinstance(config, PlantLayout):
+        return config, "<layout>"
+    if config is None:
+        config = DEFAULT_LAYOUT
+    path = Path(config)
+    if not path.exists():
+        shipped = shipped_layouts()
+        if path.name in shipped and len(path.parts) == 1:
+            path = shipped[path.name]
+        elif f"{path.name}.yaml" in shipped and len(path.parts) == 1:
+            path = shipped[f"{path.name}.yaml"]
+    return load_model(path, PlantLayout), str(path)
+
+
+@dataclass
+class RunResult:
+    """What a run produced: KPIs, tables (pandas), the output folder and its files."""
+
+    kpis: dict[str, Any]
+    tables: dict[str, pd.DataFrame]
+    layout: PlantLayout
+    out: Path | None = None
+    files: dict[str, Path] = field(default_factory=dict)
+    interrupted: bool = False
+
+
+def make_panels(layout: PlantLayout, n: int, seed: int):
+    """The panels of the inbound storage: synthetic (seeded) or read from the layout's file."""
+    from linesim.panels import generate_panels, read_jsonl
+
+    src = layout.source
+    if src.kind == "file":
+        path = Path(src.path)  # type: ignore[arg-type]
+        if path.suffix == ".geojson":
+            from linesim.panels import read_geojson
+
+            return [read_geojson(path)]
+        return read_jsonl(path)
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    return generate_panels(n, rng, src.generator)
+
+
+def _panel_count(layout: PlantLayout, hours: float | None, panels: int | None) -> int:
+    src = layout.source
+    if src.count is not None:
+        return src.count
+    if panels is not None:
+        return panels
+    assert hours is not None
+    # enough that the scanner never runs dry over the horizon
+    per_hour = 3600.0 / layout.scanner.cycle
+    if src.arrival == "rate":
+        per_hour = min(per_hour, src.rate * 1.5)
+    return int(math.ceil(hours * per_hour)) + 10
+
+
+def run(
+    config: str | os.PathLike | PlantLayout | None = None,
+    *,
+    hours: float | None = None,
+    panels: int | None = None,
+    seed: int | None = None,
+    fidelity: str | None = None,
+    out: str | os.PathLike | None = None,
+    progress: bool | Callable[[str, float, float], None] = False,
+    cache: str | os.PathLike | None | bool = True,
+    report: bool = True,
+    check: bool = False,
+) -> RunResult:
+    """Simulate a plant layout.
+
+    Parameters
+    ----------
+    config
+        A layout file, a shipped layout name (``"envisaged"``, ``"prototype"``), or a
+        loaded :class:`PlantLayout`; default: the shipped envisaged plant.
+    hours, panels
+        The horizon: simulated hours, or stop after this many panels have left the plant.
+        Default: the layout's horizon.
+    seed, fidelity
+        Override the layout's seed and positioning fidelity (kinematic | dynamic).
+    out
+        Output folder for the results store, Parquet files, KPI JSON and report; nothing is
+        written if None.
+    progress
+        True for a progress bar on stderr, or a callback ``(phase, done, total)``.
+    cache
+        Program cache: True for the default file (``$LINESIM_CACHE`` or
+        ``~/.cache/linesim/programs.sqlite``), a path, or False/None for none.
+    check
+        Check conservation of panels at every transition (slower; tests use it).
+    """
+    from linesim.plant.programs import ProgramCache, ProgramProvider, default_cache_path
+
+    t_wall = time.perf_counter()
+    layout, source = resolve_layout(config)
+    updates: dict[str, Any] = {}
+    if seed is not None:
+        updates["seed"] = seed
+    if fidelity is not None:
+        if fidelity not in ("kinematic", "dynamic"):
+            raise ValueError(f"fidelity must be 'kinematic' or 'dynamic', got {fidelity!r}")
+        updates["fidelity"] = fidelity
+    if hours is not None or panels is not None:
+        updates["horizon"] = layout.horizon.model_copy(update={"hours": hours, "panels": panels})
+    if updates:
+        layout = PlantLayout.model_validate({**layout.model_dump(), **{
+            k: (v.model_dump() if hasattr(v, "model_dump") else v) for k, v in updates.items()}})
+    hz = layout.horizon
+    report_cb = _progress(progress)
+
+    n = _panel_count(layout, hz.hours, hz.panels)
+    plist = make_panels(layout, n, layout.seed)
+    rng = np.random.default_rng(np.random.SeedSequence(layout.seed).spawn(3)[2])
+    corrupt = {p.id for p in plist if rng.random() < layout.source.corrupt_share}
+    sides = sorted({st.side for ln in layout.lines for st in ln.stations
+                    if getattr(st, "kind", "") == "robot"})
+    cache_obj = None
+    if cache:
+        cache_obj = ProgramCache(default_cache_path() if cache is True else cache)
+    t_prog = time.perf_counter()
+    provider = ProgramProvider(plist, sides, layout.optimizer, cache=cache_obj,
+                               workers=layout.repository.workers)
+    try:
+        result = _simulate(layout, plist, provider, corrupt, out, check, report_cb, source,
+                           report, t_wall)
+    finally:
+        provider.close()
+        if cache_obj is not None:
+            cache_obj.close()
+    del t_prog
+    return result
+
+
+def _simulate(layout, plist, provider, corrupt, out, check, report_cb, source, report,
+              t_wall) -> RunResult:
+    from linesim.plant.plant import Plant
+    from linesim.plant.repository import KnowledgeRepository
+    from linesim.record import compute_kpis
+
+    hz = layout.horizon
+    out_dir = None if out is None else Path(out)
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    repo_path = None
+    if out_dir is not None and not layout.repository.in_memory:
+        repo_path = Path(layout.repository.path) if layout.repository.path else (
+            out_dir / "repository.sqlite")
+        if repo_path.exists():
+            repo_path.unlink()
+    repository = KnowledgeRepository(repo_path, None, layout.repository)
+    plant = Plant(layout, plist, provider, repository=repository, check=check,
+                  corrupt=corrupt)
+    until = None if hz.hours is None else hz.hours * 3600.0
+    interrupted = False
+    try:
+        plant.run(until=until, panels=hz.panels,
+                  progress=(lambda t, k: report_cb("simulate", t, until or 0.0))
+                  if report_cb else None)
+    except KeyboardInterrupt:
+        interrupted = True
+        plant.end = plant.env.now
+    plant.collect()
+    repository.close()
+    tables = plant.log.frames()
+    scanned = {st.panel.id for st in plant.states.values() if st.scanned is not None}
+    tables["defects"] = _defects_table([p for p in plist if p.id in scanned])
+    tables["programs"] = _programs_table(
+        {k: c for k, c in provider.ready.items() if k[0] in scanned})
+    kpis = compute_kpis(tables, end=plant.end, warmup=hz.warmup * 3600.0)
+    kpis["simulated_seconds"] = plant.end
+    kpis["wall_seconds"] = time.perf_counter() - t_wall
+    kpis["interrupted"] = interrupted
+    kpis["program_cache_hits"] = provider.hits
+    kpis["programs_computed"] = provider.computed
+    result = RunResult(kpis, tables, layout, out_dir, interrupted=interrupted)
+    if out_dir is not None:
+        from linesim.record import RESULTS_FILE, export_parquet, write_store
+
+        meta = {"layout": layout.model_dump(mode="json"), "source": source,
+                "seed": layout.seed, "fidelity": layout.fidelity, "version": __version__,
+                "python": platform.python_version(), "status":
+                "interrupted" if interrupted else "complete"}
+        result.files["store"] = write_store(out_dir / RESULTS_FILE, tables, kpis, meta)
+        for p in export_parquet(tables, out_dir / "parquet"):
+            result.files[p.stem + ".parquet"] = p
+        kpi_path = out_dir / "kpis.json"
+        tmp = kpi_path.with_name("kpis.json.tmp")
+        tmp.write_text(json.dumps(kpis, indent=2, default=float))
+        os.replace(tmp, kpi_path)
+        result.files["kpis"] = kpi_path
+        if repo_path is not None:
+            result.files["repository"] = repo_path
+        if report:
+            from linesim.report import write_report
+
+            result.files["report"] = write_report(out_dir, tables, kpis, meta)
+    return result
+
+
+def _defects_table(panels) -> pd.DataFrame:
+    rows = []
+    for p in panels:
+        for side in ("top", "bottom"):
+            for d in p.side(side):
+                rows.append((p.id, side, d.id, d.kind.value, float(d.polygon.area),
+                             len(d.polygon.exterior.coords) - 1))
+    return pd.DataFrame(rows, columns=["panel", "side", "defect", "kind", "area", "vertices"])
+
+
+def _programs_table(programs) -> pd.DataFrame:
+    rows = []
+    for (pid, side), c in sorted(programs.items()):
+        pr = c.program
+        rows.append((pid, side, pr.accepted, pr.reason, pr.n_patches, pr.duration, pr.method,
+                     c.wall_time, pr.to_json()))
+    return pd.DataFrame(rows, columns=["panel", "side", "accepted", "reason", "n_patches",
+                                       "predicted_duration", "method", "wall_time", "program"])
+
+
+def _progress(progress) -> Callable[[str, float, float], None] | None:
+    if not progress:
+        return None
+    if callable(progress):
+        return progress
+    from tqdm import tqdm
+
+    bars: dict[str, Any] = {}
+
+    def cb(phase: str, done: float, total: float) -> None:
+        bar = bars.get(phase)
+        if bar is None:
+            unit = "sides" if phase == "programs" else "sim-s"
+            desc = "optimising" if phase == "programs" else "simulating"
+            bar = bars[phase] = tqdm(total=total or None, desc=desc, unit=unit,
+                                     dynamic_ncols=True, leave=True)
+        bar.n = done
+        bar.refresh()
+        if total and done >= total:
+            bar.close()
+
+    return cb

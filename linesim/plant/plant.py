@@ -1,0 +1,415 @@
+"""The whole patching plant as a tree of SimPy components built from one layout (2.3).
+
+Inbound storage -> defect scanner (panel analysis, entry in the knowledge repository, which
+triggers the optimisation stack) -> buffer storage (scheduling) -> lines: fingerprinter ->
+robot -> [turner -> robot] -> outbound storage; failures go to rework or reject.
+
+Lifecycle (desmod): :meth:`Plant.__init__` constructs and connects every component from the
+layout, :meth:`Plant.run` starts the processes and runs the clock, :meth:`Plant.collect`
+finishes the record.  Every panel is accounted for at all times: the ledger's counts
+(entered = out + rejected + rework + in process) are checked against a census of what the
+stations physically hold, at every transition when ``check=True`` and always at the end.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Generator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import simpy
+
+from linesim.config import RobotConfig
+from linesim.config.plant import LineConfig, PlantLayout, RobotStation, TurnerStation
+from linesim.optimize import Program
+from linesim.panels import Panel
+from linesim.plant.jobs import job_from_program
+from linesim.plant.programs import ComputedProgram, ProgramSource
+from linesim.plant.repository import KnowledgeRepository
+from linesim.plant.robot import Robot, RobotJob
+from linesim.plant.scheduling import POLICIES, Buffer, BufferedPanel
+from linesim.record import EventLog
+
+
+class ConservationError(AssertionError):
+    """Panels were lost or duplicated: the ledger and the stations disagree."""
+
+
+@dataclass(eq=False)
+class PanelState:
+    """Where a panel is and what happened to it."""
+
+    panel: Panel
+    programs: dict[str, Program]
+    predicted: float
+    corrupt: bool = False
+    location: str = "inbound"
+    scanned: float | None = None
+    finished: float | None = None
+    fate: str | None = None  # outbound | reject | rework
+    reason: str | None = None
+    line: str | None = None
+
+
+@dataclass
+class Ledger:
+    """Counts of panels by fate; ``entered`` counts panels the scanner took."""
+
+    entered: int = 0
+    out: int = 0
+    rejected: int = 0
+    rework: int = 0
+    in_process: int = 0
+
+    def balanced(self) -> bool:
+        return self.entered == self.out + self.rejected + self.rework + self.in_process
+
+
+def predicted_time(programs: dict[str, Program], robot: RobotConfig) -> float:
+    """Predicted robot time [s] of a panel: positioning (program), patching and the fixed
+    mechanics of one pass (feed-in, handovers, move-out: clamps and lifts)."""
+    total = 0.0
+    for prog in programs.values():
+        total += prog.duration + prog.n_patches * robot.t_patch
+        total += 4 * robot.t_clamp + 4 * robot.t_lift
+    return total
+
+
+class Line:
+    """One patching line: a fingerprinter, then robots and turners in sequence."""
+
+    def __init__(self, plant: Plant, name: str, cfg: LineConfig, rng: np.random.Generator):
+        self.plant = plant
+        self.name = name
+        self.cfg = cfg
+        self.rng = rng
+        env = plant.env
+        self.robots: list[tuple[Robot, str]] = []
+        self.turners: list[Turner] = []
+        self.stations: list[Any] = []
+        for i, st in enumerate(cfg.stations, 1):
+            if isinstance(st, RobotStation):
+                rcfg = (st.robot or cfg.robot).model_copy(update={"fidelity": plant.fidelity})
+                robot = Robot(env, f"{name}.robot{len(self.robots) + 1}", cfg=rcfg,
+                              limits=plant.layout.limits, log=plant.log,
+                              rng=np.random.default_rng(rng.integers(2**63)),
+                              on_feed_in=self._on_feed_in, on_move_out=self._on_move_out)
+                self.robots.append((robot, st.side))
+                self.stations.append(robot)
+            else:
+                turner = Turner(self, f"{name}.turner{len(self.turners) + 1}", st)
+                self.turners.append(turner)
+                self.stations.append(turner)
+            del i
+        # connect each station to the next one (the last to the outbound storage)
+        for k, st in enumerate(self.stations):
+            nxt = self.stations[k + 1] if k + 1 < len(self.stations) else None
+            if isinstance(st, Robot):
+                st.on_leave = self._leaver(nxt)
+            else:
+                st.next = nxt
+        self.fingerprinter = Fingerprinter(self, f"{name}.fingerprinter", cfg.fingerprinter)
+        self.state_of: dict[str, PanelState] = {}
+
+    # -- hooks of the robots (5.1: panel data requested at feed-in, returned at move-out) --
+    def _on_feed_in(self, job: RobotJob) -> simpy.Event | None:
+        return self.plant.repository.request(job.panel, job.side)
+
+    def _on_move_out(self, job: RobotJob) -> None:
+        self.plant.repository.give_back(job.panel, job.side, self.plant.env.now)
+
+    def _leaver(self, nxt: Any) -> Callable[[RobotJob], simpy.Event]:
+        def leave(job: RobotJob) -> simpy.Event:
+            state = self.state_of[job.panel]
+            return self.plant.env.process(self.hand_on(state, nxt))
+        return leave
+
+    def hand_on(self, state: PanelState, nxt: Any) -> Generator:
+        """Transfer a panel to ``nxt`` (a robot, a turner, or the outbound storage)."""
+        env = self.plant.env
+        if nxt is None:
+            yield env.timeout(self.cfg.transfer_time)
+            del self.state_of[state.panel.id]
+            self.plant.buffer.done(self.name, state.predicted)
+            self.plant.finish(state, "outbound", None)
+            return
+        if isinstance(nxt, Robot):
+            yield from nxt.wait_until(lambda: nxt.has_space())
+            nxt.reserved_inbound += 1
+            self.plant.move(state, f"{self.name}:transfer")
+            yield env.timeout(self.cfg.transfer_time)
+            nxt.reserved_inbound -= 1
+            self.feed(nxt, state)
+        else:
+            yield nxt.inbox.put(state)
+            self.plant.move(state, f"{nxt.name}")
+
+    def feed(self, robot: Robot, state: PanelState) -> None:
+        side = next(s for r, s in self.robots if r is robot)
+        job = job_from_program(state.programs[side], state.panel.mass, cfg=robot.cfg)
+        robot.feed(job)
+        self.plant.move(state, robot.name)
+
+
+class Fingerprinter:
+    """Camera FP and image processing IP (2.3): identify the panel and its side."""
+
+    def __init__(self, line: Line, name: str, cfg) -> None:
+        self.line, self.name, self.cfg = line, name, cfg
+        plant = line.plant
+        plant.env.process(self._run())
+        plant.log.state(plant.env.now, name, 0, "starved")
+
+    def _run(self) -> Generator:
+        plant, line, cfg, env = self.line.plant, self.line, self.cfg, self.line.plant.env
+        first = line.robots[0][0]
+        while True:
+            plant.log.state(env.now, self.name, 0, "starved")
+            item: BufferedPanel = yield plant.buffer.get(line.name)
+            state: PanelState = item.panel
+            state.line = line.name
+            line.state_of[state.panel.id] = state
+            plant.buffer.taken()
+            plant.move(state, self.name)
+            ok = False
+            for attempt in range(cfg.retries + 1):
+                plant.log.state(env.now, self.name, 1, "identifying", state.panel.id)
+                yield env.timeout(cfg.t_identify)
+                if line.rng.random() >= cfg.p_fail:
+                    ok = True
+                    break
+                plant.log.event(env.now, self.name, "identification_failed", state.panel.id,
+                                f"attempt {attempt + 1}")
+                if cfg.on_fail != "retry":
+                    break
+            if not ok:
+                fate = "reject" if cfg.on_fail == "reject" else "rework"
+                plant.log.state(env.now, self.name, 0, "starved")
+                del line.state_of[state.panel.id]
+                plant.buffer.done(line.name, state.predicted)
+                plant.finish(state, fate, "fingerprinting failed")
+                continue
+            plant.log.state(env.now, self.name, 2, "blocked", state.panel.id)
+            yield from first.wait_until(lambda: first.has_space())
+            first.reserved_inbound += 1
+            plant.log.state(env.now, self.name, 3, "transfer", state.panel.id)
+            yield env.timeout(line.cfg.transfer_time)
+            first.reserved_inbound -= 1
+            line.feed(first, state)
+
+
+class Turner:
+    """Turns a panel so that the next robot patches the other side (2.3)."""
+
+    def __init__(self, line: Line, name: str, cfg: TurnerStation) -> None:
+        self.line, self.name, self.cfg = line, name, cfg
+        env = line.plant.env
+        self.inbox = simpy.Store(env, capacity=1)
+        self.next: Any = None
+        env.process(self._run())
+
+    def _run(self) -> Generator:
+        plant, env = self.line.plant, self.line.plant.env
+        while True:
+            plant.log.state(env.now, self.name, 0, "starved")
+            state: PanelState = yield self.inbox.get()
+            plant.log.state(env.now, self.name, 1, "turning", state.panel.id)
+            yield env.timeout(self.cfg.t_turn)
+            plant.log.state(env.now, self.name, 2, "blocked", state.panel.id)
+            yield from self.line.hand_on(state, self.next)
+
+
+class Plant:
+    """A plant built from a :class:`PlantLayout`.
+
+    Parameters
+    ----------
+    layout
+        The validated layout.
+    panels
+        The panels of the inbound storage, in order.
+    programs
+        Where the programs come from: ``programs.get(panel_id)`` returns the computed
+        program of every side (a :class:`ProgramProvider`, or a dict-backed source).
+    repository
+        The knowledge repository (SQLite); created in memory if None.
+    check
+        Check conservation at every panel transition (tests); always at the end.
+    """
+
+    def __init__(self, layout: PlantLayout, panels: list[Panel],
+                 programs: ProgramSource, *,
+                 seed: int | None = None, fidelity: str | None = None,
+                 repository: KnowledgeRepository | None = None, log: EventLog | None = None,
+                 check: bool = False, corrupt: set[str] | None = None) -> None:
+        self.layout = layout
+        self.seed = layout.seed if seed is None else seed
+        self.fidelity = fidelity or layout.fidelity
+        self.env = simpy.Environment()
+        self.log = log or EventLog()
+        self.check = check
+        self.ledger = Ledger()
+        self.states: dict[str, PanelState] = {}
+        seeds = np.random.SeedSequence(self.seed).spawn(3 + len(layout.lines))
+        self.rng_source = np.random.default_rng(seeds[0])
+        self.repository = repository or KnowledgeRepository(None, self.env, layout.repository)
+        self.repository.bind(self.env, self.log)
+        self.inbound = simpy.Store(self.env)
+        self.lines: list[Line] = []
+        names = []
+        for k, lc in enumerate(layout.lines):
+            for c in range(lc.count):
+                names.append((lc.name if lc.count == 1 else f"{lc.name}{c + 1}", lc, k))
+        policy = POLICIES[layout.buffer.policy]()
+        self.buffer = Buffer(self.env, layout.buffer.capacity, policy, [n for n, _, _ in names],
+                             on_level=lambda t, n: self.log.signal(t, "buffer.level", float(n)))
+        line_seeds = np.random.SeedSequence(seeds[1].entropy).spawn(len(names))
+        for (name, lc, _), ss in zip(names, line_seeds, strict=True):
+            self.lines.append(Line(self, name, lc, np.random.default_rng(ss)))
+        self._robot_cfg = layout.lines[0].robot
+        corrupt = corrupt or set()
+        for p in panels:
+            self.states[p.id] = PanelState(p, {}, 0.0, corrupt=p.id in corrupt)
+        self._programs = programs
+        self._panels = panels
+        self.env.process(self._source())
+        self.env.process(self._scanner())
+        self.log.signal(0.0, "buffer.level", 0.0)
+
+    # -- accounting -----------------------------------------------------------------------
+    def move(self, state: PanelState, where: str) -> None:
+        state.location = where
+        if self.check:
+            self.check_conservation()
+
+    def finish(self, state: PanelState, fate: str, reason: str | None) -> None:
+        state.fate, state.reason, state.finished = fate, reason, self.env.now
+        state.location = fate
+        self.ledger.in_process -= 1
+        if fate == "outbound":
+            self.ledger.out += 1
+        elif fate == "reject":
+            self.ledger.rejected += 1
+        else:
+            self.ledger.rework += 1
+        self.log.event(self.env.now, "plant", fate, state.panel.id, reason or "")
+        if self.check:
+            self.check_conservation()
+
+    def census(self) -> int:
+        """Panels physically held by the stations (everything between scanner and OS)."""
+        n = len(self.buffer.items) + self.buffer.handed + self._scanning + self._to_buffer
+        for line in self.lines:
+            n += len(line.state_of)
+        return n
+
+    def check_conservation(self) -> None:
+        led = self.ledger
+        if not led.balanced():
+            raise ConservationError(f"t={self.env.now:.3f} s: entered {led.entered} != out "
+                                    f"{led.out} + rejected {led.rejected} + rework {led.rework} "
+                                    f"+ in process {led.in_process}")
+        held = self.census()
+        if held != led.in_process:
+            raise ConservationError(f"t={self.env.now:.3f} s: the stations hold {held} panels, "
+                                    f"the ledger says {led.in_process} are in process")
+
+    # -- processes ------------------------------------------------------------------------
+    _scanning = 0
+    _to_buffer = 0
+
+    def _source(self) -> Generator:
+        src = self.layout.source
+        if src.arrival == "stock":
+            for p in self._panels:
+                self.inbound.put(self.states[p.id])
+            return
+        rate = src.rate / 3600.0
+        for p in self._panels:
+            yield self.env.timeout(self.rng_source.exponential(1.0 / rate))
+            self.inbound.put(self.states[p.id])
+
+    def _scanner(self) -> Generator:
+        env, cfg = self.env, self.layout.scanner
+        while True:
+            self.log.state(env.now, "scanner", 0, "starved")
+            state: PanelState = yield self.inbound.get()
+            self.ledger.entered += 1
+            self.ledger.in_process += 1
+            self._scanning += 1
+            state.scanned = env.now
+            # the optimisation stack's result (computed ahead in worker processes; the
+            # compute time the plant experiences is the repository's business)
+            computed = self._programs.get(state.panel.id)
+            state.programs = {side: c.program for side, c in computed.items()}
+            state.predicted = predicted_time(state.programs, self._robot_cfg)
+            self.move(state, "scanner")
+            self.log.state(env.now, "scanner", 1, "scanning", state.panel.id)
+            yield env.timeout(cfg.cycle)
+            self._scanning -= 1
+            if state.corrupt:  # panel analysis cannot make an entry: divert (issue #8)
+                self.finish(state, "rework", "corrupt scanner data")
+                continue
+            self.repository.create(state.panel, state.programs,
+                                   {(state.panel.id, k): c for k, c in computed.items()},
+                                   env.now)
+            rejected = [p for p in state.programs.values() if not p.accepted]
+            if rejected:
+                self.finish(state, "reject", f"side {rejected[0].side}: {rejected[0].reason}")
+                continue
+            self._to_buffer += 1
+            self.log.state(env.now, "scanner", 2, "blocked", state.panel.id)
+            yield from self.buffer.reserve()
+            env.process(self._to_buffer_transfer(state))
+
+    def _to_buffer_transfer(self, state: PanelState) -> Generator:
+        yield self.env.timeout(self.layout.buffer.transfer_time)
+        self._to_buffer -= 1
+        self.buffer.add(state, state.predicted)
+        self.move(state, "buffer")
+
+    # -- running --------------------------------------------------------------------------
+    def run(self, until: float | None = None, *, panels: int | None = None,
+            progress: Callable[[float, int], None] | None = None,
+            step: float = 60.0) -> None:
+        """Run until simulated time ``until`` [s] or ``panels`` panels have finished."""
+        env = self.env
+        stop = env.event()
+        done_count = lambda: self.ledger.out + self.ledger.rejected + self.ledger.rework  # noqa: E731
+
+        if panels is not None:
+            def _watch() -> Generator:
+                while done_count() < panels:
+                    yield env.timeout(1.0)
+                stop.succeed()
+            env.process(_watch())
+        horizon = math.inf if until is None else until
+        if until is None and panels is None:
+            raise ValueError("run needs until (seconds) or panels")
+        t = env.now
+        while not stop.triggered and t < horizon:
+            t = min(horizon, t + step)
+            env.run(until=simpy.events.AnyOf(env, [stop, env.timeout(t - env.now)]))
+            if progress is not None:
+                progress(env.now, done_count())
+        self.end = env.now
+
+    def collect(self) -> dict[str, Any]:
+        """Close the record: the panels table, the conservation check, the end time."""
+        self.check_conservation()
+        self.log.close(self.end)
+        for st in self.states.values():
+            p = st.panel
+            progs = st.programs
+            self.log.add(
+                "panels", panel=p.id, length=p.length, width=p.width, thickness=p.thickness,
+                mass=p.mass, area=float(p.length * p.width),
+                defects_top=len(p.top), defects_bottom=len(p.bottom),
+                patches_top=progs["top"].n_patches if "top" in progs else 0,
+                patches_bottom=progs["bottom"].n_patches if "bottom" in progs else 0,
+                scanned=st.scanned, finished=st.finished,
+                fate=st.fate or ("inbound" if st.scanned is None else "in_process"),
+                reason=st.reason, line=st.line)
+        return {"end": self.end, "ledger": self.ledger}

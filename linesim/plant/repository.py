@@ -1,0 +1,110 @@
+"""The wood knowledge repository (2.3): a real SQLite database of panels and programs.
+
+A new entry (made by panel analysis after the scan) triggers the optimisation stack for
+each side; the programs become available after the stack's compute time, modelled or
+measured (:class:`linesim.config.plant.RepositoryConfig`).  A panel whose two programs are
+not ready within the budget (5 s, the scanner cycle, 3) is recorded as a deadline miss.
+Robots request a side's data set at feed-in and return it, patches marked, at move-out (5.1).
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import simpy
+
+from linesim.config.plant import RepositoryConfig
+from linesim.optimize import Program
+from linesim.panels import Panel
+from linesim.plant.programs import ComputedProgram
+from linesim.record import EventLog
+
+SCHEMA_SQL = """
+CREATE TABLE IF NOT EXISTS panels (
+    panel TEXT PRIMARY KEY, length REAL, width REAL, thickness REAL, mass REAL,
+    created REAL);
+CREATE TABLE IF NOT EXISTS programs (
+    panel TEXT, side TEXT, accepted INTEGER, reason TEXT, n_patches INTEGER,
+    predicted_duration REAL, compute_time REAL, ready REAL, program TEXT,
+    requested REAL, returned REAL, PRIMARY KEY (panel, side));
+"""
+
+
+class KnowledgeRepository:
+    """Panels and their side programs in SQLite (a file, or in memory)."""
+
+    def __init__(self, path: str | Path | None, env: simpy.Environment | None = None,
+                 cfg: RepositoryConfig | None = None) -> None:
+        self.cfg = cfg or RepositoryConfig()
+        self.path = None if path is None else Path(path)
+        self.db = sqlite3.connect(":memory:" if self.path is None else str(self.path))
+        self.db.executescript(SCHEMA_SQL)
+        self.env = env
+        self.log: EventLog | None = None
+        self._ready: dict[tuple[str, str], float] = {}
+        self.deadline_misses = 0
+
+    def bind(self, env: simpy.Environment, log: EventLog) -> None:
+        self.env, self.log = env, log
+
+    def compute_time(self, panel: Panel, side: str, computed: ComputedProgram) -> float:
+        """The time [s] the stack takes for one side, as the plant experiences it."""
+        c = self.cfg
+        if c.compute == "measured":
+            return computed.wall_time
+        n_patches = computed.program.n_patches
+        return c.base_time + c.per_defect_time * len(panel.side(side)) + c.per_patch_time * n_patches
+
+    def create(self, panel: Panel, programs: dict[str, Program],
+               computed: dict[tuple[str, str], ComputedProgram], now: float) -> None:
+        """Panel analysis makes the entry; the stack computes both sides in turn."""
+        self.db.execute("INSERT OR REPLACE INTO panels VALUES (?, ?, ?, ?, ?, ?)",
+                        (panel.id, panel.length, panel.width, panel.thickness, panel.mass, now))
+        t = now
+        for side, prog in programs.items():
+            comp = computed[(panel.id, side)]
+            t += self.compute_time(panel, side, comp)
+            self._ready[(panel.id, side)] = t
+            self.db.execute(
+                "INSERT OR REPLACE INTO programs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL)",
+                (panel.id, side, int(prog.accepted), prog.reason, prog.n_patches, prog.duration,
+                 t - now, t, prog.to_json()))
+        if t - now > self.cfg.budget:
+            self.deadline_misses += 1
+            if self.log is not None:
+                self.log.event(now, "repository", "deadline_miss", panel.id,
+                               f"programs ready after {t - now:.3f} s > {self.cfg.budget} s")
+
+    def program(self, panel: str, side: str) -> Program:
+        row = self.db.execute("SELECT program FROM programs WHERE panel = ? AND side = ?",
+                              (panel, side)).fetchone()
+        if row is None:
+            raise KeyError(f"knowledge repository has no program for panel {panel} side {side}")
+        return Program.from_json(row[0])
+
+    def request(self, panel: str, side: str) -> simpy.Event | None:
+        """Feed-in asks for the data set: an event if it is not ready yet, else None."""
+        assert self.env is not None
+        self.db.execute("UPDATE programs SET requested = ? WHERE panel = ? AND side = ?",
+                        (self.env.now, panel, side))
+        ready = self._ready.get((panel, side))
+        if ready is None:
+            raise KeyError(f"knowledge repository has no entry for panel {panel} side {side}")
+        if ready > self.env.now:
+            if self.log is not None:
+                self.log.event(self.env.now, "repository", "wait_for_program", panel,
+                               f"side {side} ready at {ready:.3f} s")
+            return self.env.timeout(ready - self.env.now)
+        return None
+
+    def give_back(self, panel: str, side: str, now: float) -> None:
+        self.db.execute("UPDATE programs SET returned = ? WHERE panel = ? AND side = ?",
+                        (now, panel, side))
+
+    def commit(self) -> None:
+        self.db.commit()
+
+    def close(self) -> None:
+        self.db.commit()
+        self.db.close()
