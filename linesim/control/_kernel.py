@@ -113,7 +113,7 @@ TRACE_COLUMNS = (
     "x_r1", "x_r2", "v_r1", "v_r2", "x_p", "v_p",
     "y_r1", "y_r2", "vy_r1", "vy_r2", "y_p",
     "M_r1", "M_r2", "F_r1", "F_r2", "eps_x1", "eps_x2",
-    "camera_sample", "camera_used", "update", "x_target", "y_target",
+    "camera_sample", "camera_used", "updated", "x_target", "y_target",
 )
 (C_T, C_XT, C_VT, C_AT, C_YT, C_VYT, C_AYT, C_XR1, C_XR2, C_VR1, C_VR2, C_XP, C_VP,
  C_YR1, C_YR2, C_VYR1, C_VYR2, C_YP, C_M1, C_M2, C_F1, C_F2, C_E1, C_E2,
@@ -313,14 +313,11 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 q_head = (q_head + 1) % _QUEUE
                 q_len -= 1
                 cam_used = xp_meas
-                if taken >= tx0 + tx_len - 1e-9 and abs(xp_meas - x_goal) <= tol:
-                    x_confirmed = True  # a sample taken after the trajectory confirms (6.4)
-                    continue
-                x_confirmed = False
                 # corrected end point: the belt has to go e_x further than the panel must
                 # (the sign of Algorithm 6 line 9 read physically, see positioning.py)
                 new_target = x_goal + e_x
                 if abs(new_target - x_target) > p[P_DEADBAND]:
+                    x_confirmed = False
                     x0, v0, a0 = xt, vt, at  # line 8: smooth continuation
                     if plan_kernel(x0, v0, a0, new_target, p[P_VX], p[P_AX], p[P_JX],
                                    jx, dx) < 0:
@@ -332,6 +329,12 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                     updates += 1
                     upd = 1.0
                     positioned = False
+                else:
+                    # a sample taken after the trajectory ended confirms the panel on target
+                    # (6.4); the band is narrowed by half the camera resolution so that the
+                    # true error is within the tolerance
+                    x_confirmed = (taken >= tx0 + tx_len - 1e-9
+                                   and abs(xp_meas - x_goal) <= tol - 0.5 * p[P_QCAM])
         if not cam_on or not visible:
             # no absolute measurement: the plant only knows the encoder (assumption)
             x_confirmed = (x_done and abs(xr_meas - x_target) <= tol

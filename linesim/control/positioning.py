@@ -287,7 +287,7 @@ def simulate_positioning(
     df = None
     if record:
         df = pd.DataFrame(trace[: int(out[K.R_ROWS])], columns=list(K.TRACE_COLUMNS))
-        df["update"] = df["update"] > 0.5
+        df["updated"] = df["updated"] > 0.5
     return PositioningResult(
         duration=float(out[K.R_DURATION]),
         error_x=float(out[K.R_ERR_X]),
