@@ -162,7 +162,8 @@ def _karnopp(v: float, f_ext: float, f_kin: float, f_cap: float, mass: float,
 
     At rest (``v == 0``) the body sticks while ``|f_ext| <= f_cap`` and breaks away against
     the breakaway force otherwise; sliding, the kinetic friction ``f_kin`` (evaluated at
-    ``v``) opposes and a zero crossing of the velocity ends in rest.
+    ``v``) opposes and a zero crossing of the velocity ends in rest (unless there is no
+    static friction, ``f_cap == 0``: purely viscous).
     """
     if v == 0.0:
         if abs(f_ext) <= f_cap:
@@ -171,7 +172,7 @@ def _karnopp(v: float, f_ext: float, f_kin: float, f_cap: float, mass: float,
         return a * dt, a
     a = (f_ext - f_kin) / mass
     vn = v + a * dt
-    if vn * v < 0.0:
+    if vn * v < 0.0 and f_cap > 0.0:
         return 0.0, -v / dt
     return vn, a
 

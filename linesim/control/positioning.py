@@ -257,6 +257,10 @@ def simulate_positioning(
     if rng is not None:
         high_draw = rng.random(2) < fr.high_breakaway_probability
         gains = np.exp(sl.variation * rng.standard_normal((2, 2)))
+        if mode == "coupled":
+            # one panel clamped by both belts slips against both alike (the belts run at
+            # the same speed, 6.2); only the band-limited noise differs between them
+            gains[1] = gains[0]
         tab[:, K.T_W:K.T_W + 3] = rng.standard_normal((2, 3)) / np.sqrt(3.0)
         tab[:, K.T_OM:K.T_OM + 3] = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
         tab[:, K.T_PH:K.T_PH + 3] = rng.uniform(0.0, 2 * np.pi, (2, 3))
