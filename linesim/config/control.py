@@ -206,6 +206,22 @@ class ControllerParams(Model):
     )
 
 
+class LateralCoupling(Model):
+    """How the panel couples the slides laterally.
+
+    Default ``stiffness = 0``: rigid, the fixed coupling of (5.3) with eps_y = 0 and the
+    lumped mass (5.4c).  The thesis also calls the lateral coupling "rather loose" (4.1)
+    and measures a 0.5 mm slide-to-slide difference that vanishes by the end of a coupled
+    move (Figure 6.3); a positive stiffness models that as a spring-damper between each
+    clamping slide and the panel, and ``initial_offset`` starts slide 2 that much beside
+    slide 1 (values assumed; the thesis gives none).
+    """
+
+    stiffness: float = Field(0.0, ge=0, description="[N/m] per slide; 0 = rigid (5.3)")
+    damping: float = Field(400.0, ge=0, description="[N s/m] per slide (assumption)")
+    initial_offset: float = Field(0.0, description="[m] y_r2 - y_r1 at the start (coupled)")
+
+
 class ActionParams(Model):
     """When a positioning action ends (4.2.2, 6.2, 6.3, 6.4)."""
 
@@ -229,4 +245,5 @@ class ControlParams(Model):
     camera: CameraParams = Field(default_factory=CameraParams)
     controller: ControllerParams = Field(default_factory=ControllerParams)
     action: ActionParams = Field(default_factory=ActionParams)
+    lateral: LateralCoupling = Field(default_factory=LateralCoupling)
     limits: RobotLimits = Field(default_factory=RobotLimits)

@@ -19,7 +19,10 @@ mode of 5.2.1) ``m_bar = J / r^2`` and there is no slip; a single table carrying
 panel is the third mode (the other table's terms dropped).
 
 y (lateral).  Rigid coupling, eps_y = 0 (5.3): ``m_bar_y y_ddot = sum_i (F_i - F_f,i)``
-with ``m_bar_y = m_p + sum_i m_r,i`` (5.4c).
+with ``m_bar_y = m_p + sum_i m_r,i`` (5.4c).  Option (``LateralCoupling.stiffness > 0``):
+the coupling is "rather loose" laterally (4.1), so each slide carries the panel through a
+spring-damper and the slides, each with its own friction, move as separate bodies; this
+reproduces the small slide-to-slide difference of Figure 6.3.
 
 Friction with stiction (Karnopp): a degree of freedom at rest stays at rest while the
 other forces do not exceed the summed breakaway forces of the drives on it; see
@@ -94,7 +97,10 @@ P_FYVS = 51
 P_FYD = 52
 P_FXVS = 53
 P_VREST = 54
-N_P = 55
+P_KLAT = 55  # lateral belt-panel stiffness [N/m] (0: rigid, 5.3)
+P_CLAT = 56  # its damping [N s/m]
+P_DY2 = 57  # initial y of slide 2 minus slide 1 while coupled [m]
+N_P = 58
 
 # --- per-table parameter indices (rows: table 1, table 2) --------------------------------
 T_FS = 0  # breakaway force [N]
@@ -240,8 +246,16 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
     # states
     q = x_start  # master belt position
     vq = 0.0
-    y = y_start
-    vy = 0.0
+    compliant = has_panel and p[P_KLAT] > 0.0
+    ys = np.full(2, y_start)  # slide positions and velocities
+    vys = np.zeros(2)
+    if coupled and compliant:
+        ys[other] += p[P_DY2] if other == 1 else -p[P_DY2]
+    yp = 0.5 * (ys[0] + ys[1]) if coupled else y_start  # panel (spring equilibrium)
+    vyp = 0.0
+    y_meas = np.zeros(2)
+    vref_y = np.zeros(2)
+    vref_y_prev = np.zeros(2)
     m_act = np.zeros(2)  # actual torques [N m]
     f_act = np.zeros(2)  # actual forces [N]
     ix = np.zeros(2)  # velocity-controller integrators
@@ -253,7 +267,6 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
     eps_d = np.zeros(2)
     eps_dd = np.zeros(2)
     vref_x_prev = 0.0
-    vref_y_prev = 0.0
     v_belt = np.zeros(2)
     m_cmd = np.zeros(2)
     f_cmd = np.zeros(2)
@@ -287,7 +300,8 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
         y_done = t >= ty_len
         x_p = q + eps[master]
         xr_meas = _quantise(q, p[P_QX])
-        y_meas = _quantise(y, p[P_QY])
+        for i in range(2):
+            y_meas[i] = _quantise(ys[i], p[P_QY])
 
         # ---- camera and trajectory updating (4.2.2, Algorithm 6 lines 6-10) ------------
         cam_sample = np.nan
@@ -342,7 +356,11 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                            and abs(vq) <= p[P_VREST])
 
         # ---- end of the action: positioned, then settling (6.2) ------------------------
-        y_ok = y_done and abs(y_meas - y_goal) <= tol and abs(vy) <= p[P_VREST]
+        y_ok = y_done
+        for i in range(2):
+            if i == master or coupled:
+                y_ok = (y_ok and abs(y_meas[i] - y_goal) <= tol
+                        and abs(vys[i]) <= p[P_VREST])
         if not positioned and x_confirmed and y_ok:
             positioned = True
             t_pos = t
@@ -354,11 +372,8 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 positioned = False
         # ---- position controllers (Figure 4.1): v_ref = v_t - e_v, e_v = K (x_r - x_t) -
         vref_x = vt - p[P_KX] * (xr_meas - xt)
-        vref_y = vyt - p[P_KY] * (y_meas - yt)
         aff_x = (vref_x - vref_x_prev) / ts  # numerical differentiation (4.1)
-        aff_y = (vref_y - vref_y_prev) / ts
         vref_x_prev = vref_x
-        vref_y_prev = vref_y
 
         # belt velocities
         v_belt[master] = vq
@@ -381,7 +396,10 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 ix[i] = ix_new
             m_cmd[i] = u * r
             # y: both tables follow the same trajectory independently (4.1)
-            ey = vref_y - vy
+            vref_y[i] = vyt - p[P_KY] * (y_meas[i] - yt)
+            aff_y = (vref_y[i] - vref_y_prev[i]) / ts
+            vref_y_prev[i] = vref_y[i]
+            ey = vref_y[i] - vys[i]
             uy = mnom_y * (p[P_KFFY] * aff_y + p[P_KPY] * ey + iy[i])
             iy_new = iy[i] + p[P_KIY] * ey * ts
             if abs(uy) > f_lim_y:
@@ -407,14 +425,14 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 xr_i = q if i == master else x_p - eps[i]
                 row[C_XR1 + i] = xr_i if active else np.nan
                 row[C_VR1 + i] = v_belt[i] if active else np.nan
-                row[C_YR1 + i] = y if active else np.nan
-                row[C_VYR1 + i] = vy if active else np.nan
+                row[C_YR1 + i] = ys[i] if active else np.nan
+                row[C_VYR1 + i] = vys[i] if active else np.nan
                 row[C_M1 + i] = m_act[i] if active else np.nan
                 row[C_F1 + i] = f_act[i] if active else np.nan
                 row[C_E1 + i] = eps[i] if (active and has_panel) else np.nan
             row[C_XP] = x_p if has_panel else np.nan
             row[C_VP] = vq + eps_d[master] if has_panel else np.nan
-            row[C_YP] = y if has_panel else np.nan
+            row[C_YP] = yp if has_panel else np.nan
             row[C_CAM] = cam_sample
             row[C_CAMU] = cam_used
             row[C_UPD] = upd
@@ -460,17 +478,35 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
             q += 0.5 * (vq + vq_new) * dt
             vq = vq_new
             # y
-            fy_ext = f_act[master] + (f_act[other] if coupled else 0.0)
-            fy_kin = n_belts * kinetic_friction(vy, p[P_FYS], p[P_FYC], p[P_FYVS], p[P_FYD])
-            vy_new, _ = _karnopp(vy, fy_ext, fy_kin, n_belts * p[P_FYS], mass_y, dt)
-            y += 0.5 * (vy + vy_new) * dt
-            vy = vy_new
+            if compliant:
+                # option: the panel on a lateral spring-damper to each clamping slide
+                f_panel = 0.0
+                for i in range(2):
+                    if i == master or coupled:
+                        fs = p[P_KLAT] * (ys[i] - yp) + p[P_CLAT] * (vys[i] - vyp)
+                        f_panel += fs
+                        fk = kinetic_friction(vys[i], p[P_FYS], p[P_FYC], p[P_FYVS], p[P_FYD])
+                        vn, _ = _karnopp(vys[i], f_act[i] - fs, fk, p[P_FYS], p[P_MR], dt)
+                        ys[i] += 0.5 * (vys[i] + vn) * dt
+                        vys[i] = vn
+                vyp_new = vyp + f_panel / mp * dt
+                yp += 0.5 * (vyp + vyp_new) * dt
+                vyp = vyp_new
+            else:
+                vy = vys[master]
+                fy_ext = f_act[master] + (f_act[other] if coupled else 0.0)
+                fy_kin = n_belts * kinetic_friction(vy, p[P_FYS], p[P_FYC], p[P_FYVS],
+                                                    p[P_FYD])
+                vy_new, _ = _karnopp(vy, fy_ext, fy_kin, n_belts * p[P_FYS], mass_y, dt)
+                y = ys[master] + 0.5 * (vy + vy_new) * dt
+                ys[0] = ys[1] = yp = y
+                vys[0] = vys[1] = vyp = vy_new
 
     t_end = k * ts
     x_p = q + eps[master]
     out[R_DURATION] = t_end
     out[R_ERR_X] = (x_p if has_panel else q) - x_goal
-    out[R_ERR_Y] = y - y_goal
+    out[R_ERR_Y] = (yp if has_panel else ys[master]) - y_goal
     out[R_UPDATES] = updates
     out[R_PEAK_M] = peak_m / p[P_MN]
     out[R_PEAK_F] = peak_f / p[P_FN]

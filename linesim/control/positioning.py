@@ -159,6 +159,9 @@ def _pack(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...], tuple[f
     p[K.P_SETTLE] = act.settling_time
     p[K.P_TMAX] = act.max_duration
     p[K.P_VREST] = act.rest_velocity
+    p[K.P_KLAT] = params.lateral.stiffness
+    p[K.P_CLAT] = params.lateral.damping
+    p[K.P_DY2] = params.lateral.initial_offset
     p[K.P_FYS], p[K.P_FYC], p[K.P_FYVS], p[K.P_FYD] = slide_coefficients(params.friction_y)
     normal = belt_coefficients(fr, tb, ac, fr.breakaway_ratio)
     high = belt_coefficients(fr, tb, ac, fr.breakaway_ratio_high)
