@@ -188,8 +188,8 @@ class ControllerParams(Model):
     """
 
     sample_time: float = Field(1e-3, gt=0, description="T_s [s], Symbols chapter")
-    position_gain_x: float = Field(80.0, gt=0, description="K_x [1/s] (tuned)")
-    velocity_kp_x: float = Field(150.0, ge=0, description="[1/s] times nominal mass (tuned)")
+    position_gain_x: float = Field(50.0, gt=0, description="K_x [1/s] (tuned)")
+    velocity_kp_x: float = Field(100.0, ge=0, description="[1/s] times nominal mass (tuned)")
     velocity_ki_x: float = Field(900.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
     feedforward_x: float = Field(1.0, ge=0, le=2, description="share of inertia FF (tuned)")
     position_gain_y: float = Field(40.0, gt=0, description="K_y [1/s] (tuned)")

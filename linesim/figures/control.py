@@ -1,0 +1,305 @@
+"""Chapter 6 reproductions from the positioning sub-simulation (linesim.control).
+
+Figure 6.1 (friction characteristic), 6.2 / 6.3 (coupled positioning in x and y), 6.6 /
+6.7 (trajectory updating at half clamping pressure) and 6.8 (final approach with
+T_dv = 0.1 s), with the quantities the thesis plots.  The experiment settings are the
+thesis's where it states them (captions and 6.2-6.4); the rest are stated below.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from linesim.config.control import ControlParams  # noqa: E402
+from linesim.control import belt_friction_torque, simulate_positioning  # noqa: E402
+from linesim.figures import figure  # noqa: E402
+from linesim.motion import plan  # noqa: E402
+
+DPI = 120
+M_N = 8.7
+F_N = 560.0
+
+
+def _save(fig, out: Path, name: str) -> Path:
+    path = Path(out) / f"{name}.png"
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+# --------------------------------------------------------------------------- Figure 6.1
+
+
+def friction_measurement(velocities, *, panel_mass: float = 15.0, seed: int = 1):
+    """Stationary torque of table 1 moving a 3 m panel at constant belt velocities (6.1).
+
+    For each velocity the x limit ``v_max`` is set to it and the panel moved far enough
+    for a 0.5 s cruise; the torque over the cruise (after 0.1 s) gives mean, min, max.
+    Camera and slip off: this is the drivetrain alone.
+    """
+    rows = []
+    rng = np.random.default_rng(seed)
+    for v in velocities:
+        speed = abs(v)
+        params = ControlParams(limits={"x": {"v_max": speed, "a_max": 7.898, "j_max": 394.9}},
+                               camera={"enabled": False}, slip={"enabled": False},
+                               action={"max_duration": 20.0})
+        dist = speed * 0.7 + speed**2 / 7.898 + 0.01
+        x0 = -0.3 if v > 0 else -0.3 + dist
+        r = simulate_positioning("table1", (x0, 0.2), (x0 + np.sign(v) * dist, 0.2),
+                                 panel_mass=panel_mass, panel_length=3.0, params=params,
+                                 rng=rng, record=True)
+        d = r.trace
+        cruise = d[(d.v_t.abs() >= speed * (1 - 1e-9))]
+        cruise = cruise[cruise.t >= cruise.t.min() + 0.1]
+        rows.append(dict(v_cmd=v, v=cruise.v_r1.mean(), m_mean=cruise.M_r1.mean(),
+                         m_min=cruise.M_r1.min(), m_max=cruise.M_r1.max()))
+    return pd.DataFrame(rows)
+
+
+@figure("fig6_1", "Friction characteristic of the belt drivetrain, 3 m panel (Figure 6.1)")
+def fig6_1(out: Path) -> list[Path]:
+    v = np.concatenate([-np.geomspace(1.0, 0.02, 12), np.geomspace(0.02, 1.0, 12)])
+    meas = friction_measurement(v)
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    vv = np.linspace(-1.05, 1.05, 801)
+    ax.plot(vv, belt_friction_torque(vv), color="0.5", lw=1, label="model, breakaway 40 %")
+    ax.plot(vv, belt_friction_torque(vv, breakaway_ratio=0.6), color="0.5", lw=1, ls=":",
+            label="model, breakaway 60 %")
+    err = np.vstack([meas.m_mean - meas.m_min, meas.m_max - meas.m_mean])
+    ax.errorbar(meas.v, meas.m_mean, yerr=err, fmt="o", ms=4, color="C0", capsize=2,
+                label=r"simulated $M_{r,1}$ (mean, range over cruise)")
+    for s in (1, -1):
+        ax.axhline(s * M_N, color="red", lw=1)
+    ax.set_xlabel(r"stationary velocity $\dot x_{r,1} = r_r\,\dot\varphi_{r,1}$ [m/s]")
+    ax.set_ylabel(r"torque $M_{r,1}$ [N m]")
+    ax.set_title("Friction characteristic, XY-Table 1 moving a 3 m panel")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    return [_save(fig, out, "fig6_1")]
+
+
+# ------------------------------------------------------------------ Figures 6.2 and 6.3
+
+
+def coupled_experiment() -> pd.DataFrame:
+    """The coupled move of 6.2/6.3: x 1.1 -> 1.6 m, y 0.05 -> 0.25 m with the reduced
+    lateral limits of the caption of Figure 6.3; the robot is positioned (camera off,
+    "x_p,1 = x_r,1 is assumed"); table 2's friction 10 % higher ("not identical"); the
+    lateral coupling compliant with a 0.5 mm initial slide difference (assumed values,
+    :class:`LateralCoupling`); a 3 m, 10 kg panel.
+    """
+    params = ControlParams(
+        limits={"y": {"v_max": 0.400, "a_max": 1.655, "j_max": 82.750}},
+        camera={"enabled": False},
+        friction_x={"table2_scale": 1.1},
+        lateral={"stiffness": 2e4, "initial_offset": 0.5e-3},
+    )
+    r = simulate_positioning("coupled", (1.1, 0.05), (1.6, 0.25), panel_mass=10.0,
+                             panel_length=3.0, params=params, rng=np.random.default_rng(62),
+                             record=True)
+    return r.trace
+
+
+def _coupled_figure(d: pd.DataFrame, axis: str):
+    if axis == "x":
+        pos, vel, act = ("x_t", "x_r1", "x_r2"), ("v_t", "v_r1", "v_r2"), ("M_r1", "M_r2")
+        sym, unit_act, nominal = "x", "N m", M_N
+        names = (r"$x_t$", r"$x_{r,1}$", r"$\dot x_t$", r"$\dot x_{r,1}$", r"$M_{r,1}$",
+                 r"$M_{r,2}$", r"$x_{r,1}-x_{r,2}$", r"$\dot x_{r,1}-\dot x_{r,2}$")
+    else:
+        pos, vel, act = ("y_t", "y_r1", "y_r2"), ("vy_t", "vy_r1", "vy_r2"), ("F_r1", "F_r2")
+        sym, unit_act, nominal = "y", "N", F_N
+        names = (r"$y_t$", r"$y_{r,1}$", r"$\dot y_t$", r"$\dot y_{r,1}$", r"$F_{r,1}$",
+                 r"$F_{r,2}$", r"$y_{r,1}-y_{r,2}$", r"$\dot y_{r,1}-\dot y_{r,2}$")
+    t = d.t.values
+    fig, axs = plt.subplots(5, 1, figsize=(7, 9.5), sharex=True)
+    axs[0].plot(t, d[pos[0]], "k--", lw=1, label=names[0])
+    axs[0].plot(t, d[pos[1]], "C0", lw=1.2, label=names[1])
+    axs[0].set_ylabel(f"{sym} [m]")
+    axs[1].plot(t, d[vel[0]], "k--", lw=1, label=names[2])
+    axs[1].plot(t, d[vel[1]], "C0", lw=1.2, label=names[3])
+    axs[1].set_ylabel(rf"$\dot {sym}$ [m/s]")
+    axs[2].plot(t, d[act[0]], "C0", lw=1, label=names[4])
+    axs[2].plot(t, d[act[1]], "C1", lw=1, label=names[5])
+    for s in (1, -1):
+        axs[2].axhline(s * nominal, color="red", lw=0.8)
+    axs[2].set_ylabel(f"[{unit_act}]")
+    axs[3].plot(t, (d[pos[1]] - d[pos[2]]) * 1e3, "C2", lw=1, label=names[6])
+    axs[3].set_ylabel("[mm]")
+    axs[4].plot(t, d[vel[1]] - d[vel[2]], "C3", lw=1, label=names[7])
+    axs[4].set_ylabel("[m/s]")
+    axs[4].set_xlabel("t [s]")
+    for ax in axs:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    return fig, axs
+
+
+@figure("fig6_2", "Coupled positioning, longitudinal direction (Figure 6.2)")
+def fig6_2(out: Path) -> list[Path]:
+    fig, axs = _coupled_figure(coupled_experiment(), "x")
+    axs[0].set_title("Coupled positioning in x, 1.1 m to 1.6 m (master-slave)")
+    return [_save(fig, out, "fig6_2")]
+
+
+@figure("fig6_3", "Coupled positioning, lateral direction (Figure 6.3)")
+def fig6_3(out: Path) -> list[Path]:
+    fig, axs = _coupled_figure(coupled_experiment(), "y")
+    axs[0].set_title("Coupled positioning in y, 0.05 m to 0.25 m\n"
+                     r"($\dot y_M$ = 0.4 m/s, $\ddot y_M$ = 1.655 m/s$^2$, "
+                     r"$\dddot y_M$ = 82.75 m/s$^3$)")
+    return [_save(fig, out, "fig6_3")]
+
+
+# ------------------------------------------------------------ Figures 6.6, 6.7 and 6.8
+
+
+def _pieces(d: pd.DataFrame, start: float, goal: float, params: ControlParams):
+    """The trajectories x_t,0 (point-to-point) and x_t,i (updates) as planned."""
+    lim = params.limits.x.as_tuple()
+    pieces = [(0.0, plan(start, 0.0, 0.0, goal, *lim))]
+    for _, row in d[d.updated].iterrows():
+        pieces.append((row.t, plan(row.x_t, row.v_t, row.a_t, row.x_target, *lim)))
+    return pieces
+
+
+def updating_experiment_1():
+    """6.4, experiment 1: 3 m, 20 kg panel over 0.9 m at half clamping pressure, the
+    current panel position used (T_dv = 0 s); table 1 from x = -0.25 m (assumed)."""
+    params = ControlParams(slip={"clamping_pressure": 0.5}, camera={"delay": 0.0})
+    start, goal = -0.25, 0.65
+    r = simulate_positioning("table1", (start, 0.2), (goal, 0.2), panel_mass=20.0,
+                             panel_length=3.0, params=params, rng=np.random.default_rng(66),
+                             record=True)
+    return r, params, start, goal
+
+
+def _plot_pieces(ax, pieces, t_end, *, first_black=False):
+    for i, (t0, tr) in enumerate(pieces):
+        tt = np.linspace(0.0, tr.duration, 200)
+        x = tr.sample(tt)[0]
+        style = dict(color="k", lw=1.2) if (first_black and i == 0) else dict(lw=0.9, ls="--")
+        ax.plot(t0 + tt, x, label=rf"$x_{{t,{i}}}$", **style)
+
+
+@figure("fig6_6", "Trajectory updating at half clamping pressure, overview (Figure 6.6)")
+def fig6_6(out: Path) -> list[Path]:
+    r, params, start, goal = updating_experiment_1()
+    d = r.trace
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(d.t, d.x_t, color="0.6", lw=2.5, label=r"$x_t$ (overall)")
+    _plot_pieces(ax, _pieces(d, start, goal, params), d.t.iloc[-1])
+    ax.plot(d.t, d.x_r1, "C0", lw=1, label=r"$x_{r,1}$")
+    ax.plot(d.t, d.x_p, "C3", lw=1, label=r"$x_{p,1}$")
+    upd = d[d.updated]
+    ax.plot(upd.t, upd.x_t, "rs", ms=5, label=r"$t_{u,i}$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("x [m]")
+    ax.set_title(f"3 m, 20 kg panel over 0.9 m, half clamping pressure: {r.updates} updates")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    # zoom on the approach
+    ins = ax.inset_axes([0.08, 0.45, 0.38, 0.45])
+    z = d[(d.t > 0.55) & (d.t < r.positioned_time + 0.1)]
+    ins.plot(z.t, z.x_t * 1e3, color="0.6", lw=2.5)
+    ins.plot(z.t, z.x_r1 * 1e3, "C0", lw=1)
+    ins.plot(z.t, z.x_p * 1e3, "C3", lw=1)
+    zu = upd[upd.t > 0.55]
+    ins.plot(zu.t, zu.x_t * 1e3, "rs", ms=4)
+    ins.set_ylabel("x [mm]", fontsize=7)
+    ins.tick_params(labelsize=7)
+    ins.grid(alpha=0.3)
+    return [_save(fig, out, "fig6_6")]
+
+
+@figure("fig6_7", "Trajectory updating at half clamping pressure, detail (Figure 6.7)")
+def fig6_7(out: Path) -> list[Path]:
+    r, params, start, goal = updating_experiment_1()
+    d = r.trace
+    pieces = _pieces(d, start, goal, params)
+    last = pieces[-2:]
+    t_from = last[0][0] - 0.1
+    z = d[(d.t >= t_from) & (d.t <= r.positioned_time + 0.15)]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    n0 = len(pieces) - 2
+    for j, (t0, tr) in enumerate(last):
+        tt = np.linspace(0.0, tr.duration, 200)
+        ax.plot(t0 + tt, tr.sample(tt)[0] * 1e3, ls="--", lw=1.2,
+                label=rf"$x_{{t,{n0 + j}}}$")
+        ax.axvline(t0, color="r", lw=0.6, ls=":")
+        ax.text(t0, goal * 1e3 + 4.3, rf"$t_{{u,{n0 + j}}}$", color="r", fontsize=8)
+        ax.axvline(t0 + tr.duration, color="0.4", lw=0.6, ls=":")
+        ax.text(t0 + tr.duration, goal * 1e3 - 4.8, rf"$t_{{e,{n0 + j}}}$", fontsize=8)
+    ax.plot(z.t, z.x_r1 * 1e3, "C0", lw=1, label=r"$x_{r,1}$")
+    ax.plot(z.t, z.x_p * 1e3, "C3", lw=1, label=r"$x_{p,1}$")
+    for s in (1, -1):
+        ax.axhline((goal + s * params.action.tolerance) * 1e3, color="k", lw=1.2)
+    ax.set_ylim(goal * 1e3 - 5, goal * 1e3 + 5)
+    ax.set_xlim(t_from, z.t.iloc[-1])
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("x [mm]")
+    ax.set_title("Last two trajectory updates; solid black lines: target region")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    return [_save(fig, out, "fig6_7")]
+
+
+def updating_experiment_2():
+    """6.4, experiment 2: production scenario, 100 % clamping pressure, 2 m panel (10 kg),
+    T_dv = 0.1 s, final approach 0.434 -> 0.634 m (coupled: beyond the handover 0.375 m)."""
+    params = ControlParams()
+    start, goal = 0.434, 0.634
+    r = simulate_positioning("coupled", (start, 0.141), (goal, 0.141), panel_mass=10.0,
+                             panel_length=2.0, params=params, rng=np.random.default_rng(68),
+                             record=True)
+    return r, params, start, goal
+
+
+@figure("fig6_8", "Trajectory updating, final approach with T_dv = 0.1 s (Figure 6.8)")
+def fig6_8(out: Path) -> list[Path]:
+    r, params, start, goal = updating_experiment_2()
+    d = r.trace
+    pieces = _pieces(d, start, goal, params)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, (t0, tr) in enumerate(pieces):
+        tt = np.linspace(0.0, tr.duration, 200)
+        ax.plot(t0 + tt, tr.sample(tt)[0] * 1e3, ls="-" if i == 0 else "--",
+                color="k" if i == 0 else f"C{i + 1}", lw=1.1, label=rf"$x_{{t,{i}}}$")
+    ax.plot(d.t, d.x_r1 * 1e3, "C0", lw=1, label=r"$x_{r,1}$")
+    ax.plot(d.t, d.x_p * 1e3, "C3", lw=1, label=r"$x_{p,1}$")
+    used = d[d.camera_used.notna()]
+    dv = params.camera.delay
+    for j, (_, row) in enumerate(used.iterrows(), 1):
+        ax.axvline(row.t, color="r", lw=0.6, ls=":")
+        ax.axvline(row.t - dv, color="0.5", lw=0.6, ls=":")
+        ax.text(row.t, goal * 1e3 + 3.3, rf"$t_{{u,{j}}}$", color="r", fontsize=8)
+        ax.plot(row.t - dv, row.camera_used * 1e3, "kx", ms=6)
+    for s in (1, -1):
+        ax.axhline((goal + s * params.action.tolerance) * 1e3, color="k", lw=1.2)
+    ax.set_ylim(goal * 1e3 - 4, goal * 1e3 + 4)
+    ax.set_xlim(0.2, r.duration)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("x [mm]")
+    ax.set_title(r"Final approach 0.434 m $\to$ 0.634 m, $T_{dv}$ = 0.1 s "
+                 r"(x: camera samples at $t_{u,i}-T_{dv}$)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ins = ax.inset_axes([0.08, 0.08, 0.35, 0.4])
+    z = d[d.t <= 0.35]
+    tr0 = pieces[0][1]
+    tt = np.linspace(0.0, min(tr0.duration, 0.35), 200)
+    ins.plot(tt, tr0.sample(tt)[0], "k", lw=1.2)
+    ins.plot(z.t, z.x_t, color="C2", ls="--", lw=1)
+    ins.plot(z.t, z.x_p, "C3", lw=1)
+    ins.tick_params(labelsize=7)
+    ins.set_title("beginning", fontsize=7)
+    ins.grid(alpha=0.3)
+    return [_save(fig, out, "fig6_8")]
