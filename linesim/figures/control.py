@@ -41,7 +41,7 @@ def friction_measurement(velocities, *, panel_mass: float = 15.0, seed: int = 1)
     """Stationary torque of table 1 moving a 3 m panel at constant belt velocities (6.1).
 
     For each velocity the x limit ``v_max`` is set to it and the panel moved far enough
-    for a 0.5 s cruise; the torque over the cruise (after 0.1 s) gives mean, min, max.
+    for a 1 s cruise; the torque over the cruise (after 0.3 s) gives mean and spread.
     Camera and slip off: this is the drivetrain alone.
     """
     rows = []
@@ -51,16 +51,17 @@ def friction_measurement(velocities, *, panel_mass: float = 15.0, seed: int = 1)
         params = ControlParams(limits={"x": {"v_max": speed, "a_max": 7.898, "j_max": 394.9}},
                                camera={"enabled": False}, slip={"enabled": False},
                                action={"max_duration": 20.0})
-        dist = speed * 0.7 + speed**2 / 7.898 + 0.01
+        dist = speed * 1.0 + speed**2 / 7.898 + 0.01
         x0 = -0.3 if v > 0 else -0.3 + dist
         r = simulate_positioning("table1", (x0, 0.2), (x0 + np.sign(v) * dist, 0.2),
                                  panel_mass=panel_mass, panel_length=3.0, params=params,
                                  rng=rng, record=True)
         d = r.trace
         cruise = d[(d.v_t.abs() >= speed * (1 - 1e-9))]
-        cruise = cruise[cruise.t >= cruise.t.min() + 0.1]
+        cruise = cruise[cruise.t >= cruise.t.min() + 0.3]
         rows.append(dict(v_cmd=v, v=cruise.v_r1.mean(), m_mean=cruise.M_r1.mean(),
-                         m_min=cruise.M_r1.min(), m_max=cruise.M_r1.max()))
+                         m_std=cruise.M_r1.std(), m_min=cruise.M_r1.min(),
+                         m_max=cruise.M_r1.max()))
     return pd.DataFrame(rows)
 
 
@@ -73,9 +74,10 @@ def fig6_1(out: Path) -> list[Path]:
     ax.plot(vv, belt_friction_torque(vv), color="0.5", lw=1, label="model, breakaway 40 %")
     ax.plot(vv, belt_friction_torque(vv, breakaway_ratio=0.6), color="0.5", lw=1, ls=":",
             label="model, breakaway 60 %")
-    err = np.vstack([meas.m_mean - meas.m_min, meas.m_max - meas.m_mean])
-    ax.errorbar(meas.v, meas.m_mean, yerr=err, fmt="o", ms=4, color="C0", capsize=2,
-                label=r"simulated $M_{r,1}$ (mean, range over cruise)")
+    ax.vlines(meas.v, meas.m_min, meas.m_max, color="C0", alpha=0.3, lw=3,
+              label="simulated: range over the cruise")
+    ax.errorbar(meas.v, meas.m_mean, yerr=meas.m_std, fmt="o", ms=4, color="C0", capsize=2,
+                label=r"simulated $M_{r,1}$: mean $\pm$ std")
     for s in (1, -1):
         ax.axhline(s * M_N, color="red", lw=1)
     ax.set_xlabel(r"stationary velocity $\dot x_{r,1} = r_r\,\dot\varphi_{r,1}$ [m/s]")
@@ -173,11 +175,12 @@ def _pieces(d: pd.DataFrame, start: float, goal: float, params: ControlParams):
 
 def updating_experiment_1():
     """6.4, experiment 1: 3 m, 20 kg panel over 0.9 m at half clamping pressure, the
-    current panel position used (T_dv = 0 s); table 1 from x = -0.25 m (assumed)."""
+    current panel position used (T_dv = 0 s); table 1 from x = -0.25 m (assumed); the
+    nominal slip law (no per-action variation, ``rng=None``)."""
     params = ControlParams(slip={"clamping_pressure": 0.5}, camera={"delay": 0.0})
     start, goal = -0.25, 0.65
     r = simulate_positioning("table1", (start, 0.2), (goal, 0.2), panel_mass=20.0,
-                             panel_length=3.0, params=params, rng=np.random.default_rng(66),
+                             panel_length=3.0, params=params, rng=None,
                              record=True)
     return r, params, start, goal
 
@@ -205,16 +208,20 @@ def fig6_6(out: Path) -> list[Path]:
     ax.set_ylabel("x [m]")
     ax.set_title(f"3 m, 20 kg panel over 0.9 m, half clamping pressure: {r.updates} updates")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    ax.legend(fontsize=7, ncol=2, loc="upper left")
     # zoom on the approach
-    ins = ax.inset_axes([0.08, 0.45, 0.38, 0.45])
-    z = d[(d.t > 0.55) & (d.t < r.positioned_time + 0.1)]
-    ins.plot(z.t, z.x_t * 1e3, color="0.6", lw=2.5)
-    ins.plot(z.t, z.x_r1 * 1e3, "C0", lw=1)
-    ins.plot(z.t, z.x_p * 1e3, "C3", lw=1)
-    zu = upd[upd.t > 0.55]
-    ins.plot(zu.t, zu.x_t * 1e3, "rs", ms=4)
-    ins.set_ylabel("x [mm]", fontsize=7)
+    ins = ax.inset_axes([0.55, 0.1, 0.42, 0.45])
+    z = d[d.t > 0.85]
+    ins.plot(z.t, (z.x_t - goal) * 1e3, color="0.6", lw=2.5)
+    ins.plot(z.t, (z.x_r1 - goal) * 1e3, "C0", lw=1)
+    ins.plot(z.t, (z.x_p - goal) * 1e3, "C3", lw=1)
+    zu = upd[upd.t > 0.85]
+    ins.plot(zu.t, (zu.x_t - goal) * 1e3, "rs", ms=4)
+    for s in (1, -1):
+        ins.axhline(s * params.action.tolerance * 1e3, color="k", lw=0.8)
+    ins.set_ylim(-8, 8)
+    ins.set_ylabel(r"$x - x_d$ [mm]", fontsize=7)
+    ins.set_title("zoom on the approach", fontsize=7)
     ins.tick_params(labelsize=7)
     ins.grid(alpha=0.3)
     return [_save(fig, out, "fig6_6")]
@@ -254,11 +261,12 @@ def fig6_7(out: Path) -> list[Path]:
 
 def updating_experiment_2():
     """6.4, experiment 2: production scenario, 100 % clamping pressure, 2 m panel (10 kg),
-    T_dv = 0.1 s, final approach 0.434 -> 0.634 m (coupled: beyond the handover 0.375 m)."""
+    T_dv = 0.1 s, final approach 0.434 -> 0.634 m (coupled: beyond the handover 0.375 m);
+    the nominal slip law (``rng=None``)."""
     params = ControlParams()
     start, goal = 0.434, 0.634
     r = simulate_positioning("coupled", (start, 0.141), (goal, 0.141), panel_mass=10.0,
-                             panel_length=2.0, params=params, rng=np.random.default_rng(68),
+                             panel_length=2.0, params=params, rng=None,
                              record=True)
     return r, params, start, goal
 
@@ -268,38 +276,42 @@ def fig6_8(out: Path) -> list[Path]:
     r, params, start, goal = updating_experiment_2()
     d = r.trace
     pieces = _pieces(d, start, goal, params)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, (ax, ax0) = plt.subplots(2, 1, figsize=(7, 7), height_ratios=[2, 1])
     for i, (t0, tr) in enumerate(pieces):
         tt = np.linspace(0.0, tr.duration, 200)
         ax.plot(t0 + tt, tr.sample(tt)[0] * 1e3, ls="-" if i == 0 else "--",
                 color="k" if i == 0 else f"C{i + 1}", lw=1.1, label=rf"$x_{{t,{i}}}$")
     ax.plot(d.t, d.x_r1 * 1e3, "C0", lw=1, label=r"$x_{r,1}$")
     ax.plot(d.t, d.x_p * 1e3, "C3", lw=1, label=r"$x_{p,1}$")
-    used = d[d.camera_used.notna()]
+    # the samples that led to an update (t_u,1 ...) and the one that confirmed the position
+    used = d[d.updated | (d.camera_used.notna() & np.isclose(d.t, r.positioned_time))]
     dv = params.camera.delay
     for j, (_, row) in enumerate(used.iterrows(), 1):
         ax.axvline(row.t, color="r", lw=0.6, ls=":")
-        ax.axvline(row.t - dv, color="0.5", lw=0.6, ls=":")
-        ax.text(row.t, goal * 1e3 + 3.3, rf"$t_{{u,{j}}}$", color="r", fontsize=8)
-        ax.plot(row.t - dv, row.camera_used * 1e3, "kx", ms=6)
+        ax.text(row.t + 0.005, goal * 1e3 + 2.6, rf"$t_{{u,{j}}}$", color="r", fontsize=8)
+        ax.plot(row.t - dv, row.camera_used * 1e3, "kx", ms=6,
+                label=r"camera sample at $t_{u,i}-T_{dv}$" if j == 1 else None)
     for s in (1, -1):
         ax.axhline((goal + s * params.action.tolerance) * 1e3, color="k", lw=1.2)
-    ax.set_ylim(goal * 1e3 - 4, goal * 1e3 + 4)
-    ax.set_xlim(0.2, r.duration)
-    ax.set_xlabel("t [s]")
+    ax.axvline(r.positioned_time + params.action.settling_time, color="0.3", lw=0.8)
+    ax.set_ylim(goal * 1e3 - 3, goal * 1e3 + 3)
+    ax.set_xlim(0.0, r.duration + 0.02)
     ax.set_ylabel("x [mm]")
-    ax.set_title(r"Final approach 0.434 m $\to$ 0.634 m, $T_{dv}$ = 0.1 s "
-                 r"(x: camera samples at $t_{u,i}-T_{dv}$)")
+    ax.set_title(r"Final approach 0.434 m $\to$ 0.634 m, $T_{dv}$ = 0.1 s, 100 % clamping "
+                 f"pressure: {r.updates} updates")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
-    ins = ax.inset_axes([0.08, 0.08, 0.35, 0.4])
-    z = d[d.t <= 0.35]
+    ax.legend(fontsize=7, loc="lower right", ncol=2)
+    # the beginning, with the original point-to-point trajectory in black
+    z = d[d.t <= 0.4]
     tr0 = pieces[0][1]
-    tt = np.linspace(0.0, min(tr0.duration, 0.35), 200)
-    ins.plot(tt, tr0.sample(tt)[0], "k", lw=1.2)
-    ins.plot(z.t, z.x_t, color="C2", ls="--", lw=1)
-    ins.plot(z.t, z.x_p, "C3", lw=1)
-    ins.tick_params(labelsize=7)
-    ins.set_title("beginning", fontsize=7)
-    ins.grid(alpha=0.3)
+    tt = np.linspace(0.0, min(tr0.duration, 0.4), 200)
+    ax0.plot(tt, tr0.sample(tt)[0], "k", lw=1.2, label=r"$x_{t,0}$ (point-to-point)")
+    ax0.plot(z.t, z.x_t, color="C2", ls="--", lw=1, label=r"$x_t$")
+    ax0.plot(z.t, z.x_r1, "C0", lw=1, label=r"$x_{r,1}$")
+    ax0.plot(z.t, z.x_p, "C3", lw=1, label=r"$x_{p,1}$")
+    ax0.set_xlabel("t [s]")
+    ax0.set_ylabel("x [m]")
+    ax0.set_title("beginning of the positioning action", fontsize=9)
+    ax0.grid(alpha=0.3)
+    ax0.legend(fontsize=7, loc="lower right")
     return [_save(fig, out, "fig6_8")]
