@@ -28,7 +28,8 @@ Algorithm (the A_t / V_t / X_t decomposition of 3.3.2, solved exactly)
    (whose velocity may still be above ``v_max``, but whose inflection velocity is within the
    limits).  Mirror image for ``-v_max``.
 2. *Stopping point.*  The time-optimal C1 velocity trajectory ``V_t(v0, a0, 0)`` (3.27-3.33)
-   stops at ``x_stop``.  The sign of ``x_target - x_stop`` is the direction of the move: moves
+   stops at ``x_stop``; a target within round-off (:data:`STOP_SNAP`) of it is served by that
+   trajectory.  The sign of ``x_target - x_stop`` is the direction of the move: moves
    that must overshoot and come back, or whose initial velocity points away from the target,
    are the ones where it differs from the sign of ``v0``.  Everything below is written for a
    positive direction; the other one is its mirror image (the dynamics are symmetric, 3.3.2.1).
@@ -90,6 +91,23 @@ STATE_TOL = 1e-9
 REST_TOL_V = 1e-9
 REST_TOL_A = 1e-9
 
+_EPS = 2.220446049250313e-16
+
+#: Round-off snapping.  (a) A target within ``STOP_SNAP`` [m] (or ``SNAP_ULPS`` ulps of
+#: the positions involved) of the stopping point is served by the stopping trajectory;
+#: (b) a velocity change ``V_t(v0, a0, v_d)`` whose ``v_d`` is within ``VEL_SNAP`` [m/s]
+#: (or ``SNAP_ULPS`` ulps) of the velocity reached by removing ``a0`` at once is exactly that
+#: single jerk phase.  Near these points the optimal duration grows like the cube root (a)
+#: or square root (b) of the excess (a micro back-and-forth move), so without snapping the
+#: round-off error of a state sampled from a previous trajectory (about 1e-16 times the
+#: size of that move) would cost microseconds when re-planning from it (trajectory
+#: updating, 4.2.2).  The end-state error that snapping allows (1e-12 m, 1e-12 m/s) is far
+#: below the 1e-9 m accuracy requirement.  Ruckig does the same with its position
+#: precision of 1e-8.
+STOP_SNAP = 1e-12
+VEL_SNAP = 1e-12
+SNAP_ULPS = 64.0
+
 #: Maximum iterations of the root solve (Illinois steps with bisection safeguard; typically
 #: 10-40 are needed for full double precision).
 MAX_ITER = 200
@@ -99,7 +117,6 @@ MAX_ITER = 200
 RESIDUAL_TOL = 1e-11
 
 _SCRATCH = 12
-_EPS = 2.220446049250313e-16
 
 
 @njit(cache=True)
@@ -121,7 +138,11 @@ def velocity_profile(v0, a0, v_d, a_max, j_max):
     clipped to ``a_max`` (3.32), T2 is (3.33).  The decision (3.28) uses the velocity
     ``v0 + a0 |a0| / (2 j_max)`` reached by removing the acceleration at once.
     """
-    v_inf = v0 + a0 * abs(a0) / (2.0 * j_max)
+    da = a0 * abs(a0) / (2.0 * j_max)
+    v_inf = v0 + da
+    if abs(v_d - v_inf) <= VEL_SNAP + SNAP_ULPS * _EPS * (abs(v0) + abs(v_d) + abs(da)):
+        # A_t(a0, 0) alone (3.25, 3.26): remove the acceleration at once
+        return (-j_max if a0 > 0.0 else j_max), abs(a0) / j_max, 0.0, 0.0, 0.0
     s = 1.0 if v_d >= v_inf else -1.0
     a0s = s * a0
     dv = s * (v_d - v0)
@@ -315,7 +336,7 @@ def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
     j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max)
     xs, vs_, as2 = _profile_end(0.0, v, a, j1, t1, t2, j3, t3)
     d = x_target - x
-    if d == xs:
+    if abs(d - xs) <= STOP_SNAP + SNAP_ULPS * _EPS * (abs(x_target) + abs(x) + abs(xs)):
         n = _push_profile(js, ts, n, 1.0, j1, t1, t2, j3, t3)
     else:
         s = 1.0 if d > xs else -1.0
