@@ -129,83 +129,118 @@ def _step(x, v, a, j, t):
     )
 
 
+#: Phase shapes: constant jerk (bang-bang, 3.22) or half-sine jerk ``j sin(pi t / T)``
+#: (sine-square, A.1), whose acceleration transient is ``sin^2``.
+SHAPE_BANG = 0
+SHAPE_SINE = 1
+
+
 @njit(cache=True)
-def velocity_profile(v0, a0, v_d, a_max, j_max):
+def _j_eff(shape, j_max):
+    """Mean jerk of a transient phase: ``j_max`` (bang-bang) or ``2 j_max / pi`` (sine-square,
+    whose acceleration changes by ``2 j T / pi`` over a phase of length T, (A.3))."""
+    if shape == SHAPE_SINE:
+        return 2.0 * j_max / math.pi
+    return j_max
+
+
+@njit(cache=True)
+def _phase(shape, x, v, a, j, t):
+    """State after a whole phase of length ``t`` with (peak) jerk ``j``.
+
+    Bang-bang: (3.24).  Sine-square: integrating ``j sin(pi tau / t)`` (A.1) gives
+    ``da = 2 j t / pi``, ``dv = a t + j t^2 / pi`` (A.4) and
+    ``dx = v t + a t^2 / 2 + j t^3 (1 / (2 pi) - 2 / pi^3)``.
+    """
+    if shape == SHAPE_SINE and j != 0.0:
+        return (
+            x + t * (v + t * (a / 2.0 + t * j * (0.5 / math.pi - 2.0 / math.pi**3))),
+            v + t * (a + t * j / math.pi),
+            a + 2.0 * j * t / math.pi,
+        )
+    return _step(x, v, a, j, t)
+
+
+@njit(cache=True)
+def velocity_profile(v0, a0, v_d, a_max, j_max, shape=SHAPE_BANG):
     """Time-optimal C1 velocity trajectory ``V_t(v0, a0, v_d)`` to ``(v_d, a = 0)``.
 
     Thesis (3.27)-(3.33): returns ``(j1, T1, T2, j3, T3)``, phase P1 with jerk ``j1``,
     P2 at constant acceleration ``a*``, P3 with jerk ``j3 = -j1``.  ``a*`` is (3.31)
     clipped to ``a_max`` (3.32), T2 is (3.33).  The decision (3.28) uses the velocity
-    ``v0 + a0 |a0| / (2 j_max)`` reached by removing the acceleration at once.
+    ``v0 + a0 |a0| / (2 j_max)`` reached by removing the acceleration at once.  For the
+    sine-square shape the same holds with the mean jerk ``2 j_max / pi`` ((A.4)-(A.9));
+    the returned jerks are the peak values ``+-j_max``.
     """
-    da = a0 * abs(a0) / (2.0 * j_max)
+    je = _j_eff(shape, j_max)
+    da = a0 * abs(a0) / (2.0 * je)
     v_inf = v0 + da
     if abs(v_d - v_inf) <= VEL_SNAP + SNAP_ULPS * _EPS * (abs(v0) + abs(v_d) + abs(da)):
         # A_t(a0, 0) alone (3.25, 3.26): remove the acceleration at once
-        return (-j_max if a0 > 0.0 else j_max), abs(a0) / j_max, 0.0, 0.0, 0.0
+        return (-j_max if a0 > 0.0 else j_max), abs(a0) / je, 0.0, 0.0, 0.0
     s = 1.0 if v_d >= v_inf else -1.0
     a0s = s * a0
     dv = s * (v_d - v0)
-    ap2 = j_max * dv + 0.5 * a0s * a0s  # (3.31) with j1 = -j3 = s j_max
+    ap2 = je * dv + 0.5 * a0s * a0s  # (3.31) with j1 = -j3 = s j_max
     ap = math.sqrt(ap2) if ap2 > 0.0 else 0.0
     th = 0.0
     if ap > a_max:  # (3.32), then (3.33)
         ap = a_max
-        th = (dv - (2.0 * ap * ap - a0s * a0s) / (2.0 * j_max)) / ap
+        th = (dv - (2.0 * ap * ap - a0s * a0s) / (2.0 * je)) / ap
         if th < 0.0:
             th = 0.0
-    t1 = (ap - a0s) / j_max
+    t1 = (ap - a0s) / je
     if t1 < 0.0:
         t1 = 0.0
-    return s * j_max, t1, th, -s * j_max, ap / j_max
+    return s * j_max, t1, th, -s * j_max, ap / je
 
 
 @njit(cache=True)
-def _profile_end(x, v, a, j1, t1, t2, j3, t3):
-    x, v, a = _step(x, v, a, j1, t1)
+def _profile_end(shape, x, v, a, j1, t1, t2, j3, t3):
+    x, v, a = _phase(shape, x, v, a, j1, t1)
     x, v, a = _step(x, v, a, 0.0, t2)
-    return _step(x, v, a, j3, t3)
+    return _phase(shape, x, v, a, j3, t3)
 
 
 @njit(cache=True)
-def _dist_peak(v0, a0, vp, a_max, j_max):
+def _dist_peak(shape, v0, a0, vp, a_max, j_max):
     """Distance of ``V_t(v0, a0, vp)`` followed by ``V_t(vp, 0, 0)`` (no cruise)."""
-    j1, t1, t2, j3, t3 = velocity_profile(v0, a0, vp, a_max, j_max)
-    x, v, a = _profile_end(0.0, v0, a0, j1, t1, t2, j3, t3)
-    j1, t1, t2, j3, t3 = velocity_profile(vp, 0.0, 0.0, a_max, j_max)
-    x, v, a = _profile_end(x, vp, 0.0, j1, t1, t2, j3, t3)
+    j1, t1, t2, j3, t3 = velocity_profile(v0, a0, vp, a_max, j_max, shape)
+    x, v, a = _profile_end(shape, 0.0, v0, a0, j1, t1, t2, j3, t3)
+    j1, t1, t2, j3, t3 = velocity_profile(vp, 0.0, 0.0, a_max, j_max, shape)
+    x, v, a = _profile_end(shape, x, vp, 0.0, j1, t1, t2, j3, t3)
     return x
 
 
 @njit(cache=True)
-def _dist_lift(v0, a0, a1, a_max, j_max):
+def _dist_lift(shape, v0, a0, a1, a_max, j_max):
     """Distance of ``+j_max`` from ``a0`` to ``a1 <= 0`` followed by the stop ``V_t(., ., 0)``."""
-    t = (a1 - a0) / j_max
+    t = (a1 - a0) / _j_eff(shape, j_max)
     if t < 0.0:
         t = 0.0
-    x, v, a = _step(0.0, v0, a0, j_max, t)
-    j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max)
-    x, v, a = _profile_end(x, v, a, j1, t1, t2, j3, t3)
+    x, v, a = _phase(shape, 0.0, v0, a0, j_max, t)
+    j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max, shape)
+    x, v, a = _profile_end(shape, x, v, a, j1, t1, t2, j3, t3)
     return x
 
 
 @njit(cache=True)
-def _dist(kind, v0, a0, p, a_max, j_max):
+def _dist(shape, kind, v0, a0, p, a_max, j_max):
     if kind == 0:
-        return _dist_peak(v0, a0, p, a_max, j_max)
-    return _dist_lift(v0, a0, p, a_max, j_max)
+        return _dist_peak(shape, v0, a0, p, a_max, j_max)
+    return _dist_lift(shape, v0, a0, p, a_max, j_max)
 
 
 @njit(cache=True)
-def _solve(kind, v0, a0, d, lo, hi, a_max, j_max):
+def _solve(shape, kind, v0, a0, d, lo, hi, a_max, j_max):
     """Root of the increasing ``_dist(kind, ., p) = d`` on ``[lo, hi]``; (p, status).
 
     Illinois regula falsi (superlinear on smooth pieces) with a bisection step whenever
     the bracket does not shrink by half in two iterations, so it always converges; it stops
     when the bracket is a few ulps wide or the residual is exactly zero.
     """
-    flo = _dist(kind, v0, a0, lo, a_max, j_max) - d
-    fhi = _dist(kind, v0, a0, hi, a_max, j_max) - d
+    flo = _dist(shape, kind, v0, a0, lo, a_max, j_max) - d
+    fhi = _dist(shape, kind, v0, a0, hi, a_max, j_max) - d
     if flo >= 0.0:
         return lo, OK
     if fhi <= 0.0:
@@ -224,7 +259,7 @@ def _solve(kind, v0, a0, d, lo, hi, a_max, j_max):
             width_prev = width
         if not (lo < p < hi):
             p = 0.5 * (lo + hi)
-        fp = _dist(kind, v0, a0, p, a_max, j_max) - d
+        fp = _dist(shape, kind, v0, a0, p, a_max, j_max) - d
         if fp == 0.0:
             return p, OK
         if fp < 0.0:
@@ -238,8 +273,8 @@ def _solve(kind, v0, a0, d, lo, hi, a_max, j_max):
                 flo *= 0.5
             side = 1
     # the end of the bracket with the smaller residual (flo, fhi may be Illinois-scaled)
-    flo = _dist(kind, v0, a0, lo, a_max, j_max) - d
-    fhi = _dist(kind, v0, a0, hi, a_max, j_max) - d
+    flo = _dist(shape, kind, v0, a0, lo, a_max, j_max) - d
+    fhi = _dist(shape, kind, v0, a0, hi, a_max, j_max) - d
     if -flo <= fhi:
         p, fp = lo, flo
     else:
@@ -288,7 +323,14 @@ def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
     """
     if jerks.shape[0] < N_PHASES or durations.shape[0] < N_PHASES:
         return ERR_BUFFER
-    for k in range(N_PHASES):
+    return _plan(SHAPE_BANG, True, N_PHASES, x0, v0, a0, x_target, v_max, a_max, j_max,
+                 jerks, durations)
+
+
+@njit(cache=True)
+def _plan(shape, merge, nmax, x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
+    """Shared planner of the bang-bang and sine-square generators (see module docstring)."""
+    for k in range(jerks.shape[0]):
         jerks[k] = 0.0
         durations[k] = 0.0
     if not (
@@ -313,76 +355,78 @@ def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
     x, v, a = x0, v0, a0
 
     # 1. velocity brake (Ruckig's velocity_brake): the velocity will exceed the limit anyway.
-    v_inf = v + a * abs(a) / (2.0 * j_max)
+    je = _j_eff(shape, j_max)
+    v_inf = v + a * abs(a) / (2.0 * je)
     if v_inf > v_max or v_inf < -v_max:
         s = 1.0 if v_inf > v_max else -1.0
         vs, as_ = s * v, s * a  # as_ > 0 here
-        # -j_max until the velocity is back at v_max ...
-        disc = as_ * as_ - 2.0 * j_max * (v_max - vs)
-        tb = (as_ + math.sqrt(disc if disc > 0.0 else 0.0)) / j_max
-        # ... or until a switch to +j_max would just reach -v_max at a = 0, whichever is
-        # first (a strong brake must not overshoot the other limit; Ruckig's t_to_v_min).
-        disc = as_ * as_ / 2.0 + j_max * (vs + v_max)
-        tm = (as_ + math.sqrt(disc if disc > 0.0 else 0.0)) / j_max
-        if tm < tb:
-            tb = tm
-        # (-a_max is not reached first: with vs <= v_max and as_ <= a_max the time to
-        # v_max is at most 2 as_ / j_max <= (as_ + a_max) / j_max.)
+        # Brake to the acceleration a_b < 0 at which the velocity is back at v_max ...
+        disc = as_ * as_ - 2.0 * je * (v_max - vs)
+        ab = -math.sqrt(disc if disc > 0.0 else 0.0)
+        # ... or earlier, at the a_b from which removing it would just reach -v_max,
+        # whichever comes first (a strong brake must not overshoot the other limit;
+        # Ruckig's t_to_v_min).
+        disc = as_ * as_ / 2.0 + je * (vs + v_max)
+        ab2 = -math.sqrt(disc if disc > 0.0 else 0.0)
+        if ab2 > ab:
+            ab = ab2
+        # (-a_max is not reached first: with vs <= v_max and as_ <= a_max, |a_b| <= as_.)
+        tb = (as_ - ab) / je
         n = _push(js, ts, n, -s * j_max, tb)
-        x, v, a = _step(x, v, a, -s * j_max, tb)
+        x, v, a = _phase(shape, x, v, a, -s * j_max, tb)
         a = min(max(a, -a_max), a_max)
 
     # 2. stopping point and direction
-    j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max)
-    xs, vs_, as2 = _profile_end(0.0, v, a, j1, t1, t2, j3, t3)
+    j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max, shape)
+    xs, vs_, as2 = _profile_end(shape, 0.0, v, a, j1, t1, t2, j3, t3)
     d = x_target - x
     if abs(d - xs) <= STOP_SNAP + SNAP_ULPS * _EPS * (abs(x_target) + abs(x) + abs(xs)):
         n = _push_profile(js, ts, n, 1.0, j1, t1, t2, j3, t3)
     else:
         s = 1.0 if d > xs else -1.0
         vn, an, dn = s * v, s * a, s * d
-        v_inf = vn + an * abs(an) / (2.0 * j_max)
+        v_inf = vn + an * abs(an) / (2.0 * je)
         done = False
         if an < 0.0 and v_inf > 0.0:
             # 4. decelerating start: lift the acceleration to a1 in [a0, 0], then stop
-            if dn < _dist_lift(vn, an, 0.0, a_max, j_max):
-                a1, status = _solve(1, vn, an, dn, an, 0.0, a_max, j_max)
+            if dn < _dist_lift(shape, vn, an, 0.0, a_max, j_max):
+                a1, status = _solve(shape, 1, vn, an, dn, an, 0.0, a_max, j_max)
                 if status != OK:
                     return status
-                tl = (a1 - an) / j_max
+                tl = (a1 - an) / je
                 n = _push(js, ts, n, s * j_max, tl)
-                xl, vl, al = _step(0.0, vn, an, j_max, tl)
-                j1, t1, t2, j3, t3 = velocity_profile(vl, al, 0.0, a_max, j_max)
+                xl, vl, al = _phase(shape, 0.0, vn, an, j_max, tl)
+                j1, t1, t2, j3, t3 = velocity_profile(vl, al, 0.0, a_max, j_max, shape)
                 n = _push_profile(js, ts, n, s, j1, t1, t2, j3, t3)
                 done = True
         if not done:
             # 3. peak velocity v* in [max(v_inflection, 0), v_max], then cruise (3.35)
             lo = min(max(v_inf, 0.0), v_max)
-            d_full = _dist_peak(vn, an, v_max, a_max, j_max)
+            d_full = _dist_peak(shape, vn, an, v_max, a_max, j_max)
             if dn >= d_full:
                 vp = v_max
                 t_cruise = (dn - d_full) / v_max
             else:
-                vp, status = _solve(0, vn, an, dn, lo, v_max, a_max, j_max)
+                vp, status = _solve(shape, 0, vn, an, dn, lo, v_max, a_max, j_max)
                 if status != OK:
                     return status
                 t_cruise = 0.0
-            j1, t1, t2, j3, t3 = velocity_profile(vn, an, vp, a_max, j_max)
+            j1, t1, t2, j3, t3 = velocity_profile(vn, an, vp, a_max, j_max, shape)
             n = _push_profile(js, ts, n, s, j1, t1, t2, j3, t3)
             n = _push(js, ts, n, 0.0, t_cruise)
-            j1, t1, t2, j3, t3 = velocity_profile(vp, 0.0, 0.0, a_max, j_max)
+            j1, t1, t2, j3, t3 = velocity_profile(vp, 0.0, 0.0, a_max, j_max, shape)
             n = _push_profile(js, ts, n, s, j1, t1, t2, j3, t3)
 
-    # 5. merge equal neighbouring jerks
+    # 5. merge equal neighbouring jerks (bang-bang only: two half-sines are not one)
     m = 0
     for k in range(n):
-        if m > 0 and js[k] == js[m - 1]:
+        if merge and m > 0 and js[k] == js[m - 1]:
             ts[m - 1] += ts[k]
         else:
             js[m] = js[k]
             ts[m] = ts[k]
             m += 1
-    if m > N_PHASES:
+    if m > nmax:
         return ERR_PHASES
     for k in range(m):
         jerks[k] = js[k]
@@ -420,10 +464,50 @@ def sample_kernel(x0, v0, a0, jerks, durations, t):
 
 @njit(cache=True)
 def sample_many(x0, v0, a0, jerks, durations, t, out):
-    """Vectorised :func:`sample_kernel`: ``out[i] = (x, v, a, j)`` at ``t[i]``; O(phases + n)
-    per call when ``t`` is sorted, O(phases) per sample otherwise."""
+    """Vectorised :func:`sample_kernel`: ``out[i] = (x, v, a, j)`` at ``t[i]``."""
+    return sample_many_shape(SHAPE_BANG, x0, v0, a0, jerks, durations, t, out)
+
+
+# --- sine-square generator (A.1) --------------------------------------------------------
+
+#: Phases of a sine-square trajectory from an arbitrary state: as the bang-bang one, plus
+#: one, because consecutive half-sine phases of equal sign are not merged (a brake followed
+#: by a full seven-phase move).
+N_PHASES_SINE = 8
+
+
+@njit(cache=True)
+def sine_plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
+    """Sine-square (C3) motion from ``(x0, v0, a0)`` (zero initial jerk) to rest at
+    ``x_target`` (A.1): the X_t construction of :func:`plan_kernel` with half-sine jerk
+    phases (A.1)-(A.9).  ``jerks`` holds the *peak* jerk of each phase; arrays of length
+    >= :data:`N_PHASES_SINE`.  Same status codes as :func:`plan_kernel`.
+    """
+    if jerks.shape[0] < N_PHASES_SINE or durations.shape[0] < N_PHASES_SINE:
+        return ERR_BUFFER
+    return _plan(SHAPE_SINE, False, N_PHASES_SINE, x0, v0, a0, x_target, v_max, a_max, j_max,
+                 jerks, durations)
+
+
+@njit(cache=True)
+def _sine_partial(x, v, a, j, T, tau):
+    """State ``tau`` into a half-sine jerk phase ``j sin(pi tau / T)`` of length ``T``."""
+    w = math.pi / T
+    c = j / w
+    wt = w * tau
+    return (
+        x + v * tau + a * tau * tau / 2.0 + c * (tau * tau / 2.0 - (1.0 - math.cos(wt)) / (w * w)),
+        v + a * tau + c * (tau - math.sin(wt) / w),
+        a + c * (1.0 - math.cos(wt)),
+        j * math.sin(wt),
+    )
+
+
+@njit(cache=True)
+def sample_many_shape(shape, x0, v0, a0, jerks, durations, t, out):
+    """``out[i] = (x, v, a, j)`` at ``t[i]`` for phases of the given shape; the final state
+    is held after the end (and reported as rest within :data:`REST_TOL_V`, ``_A``)."""
     n = jerks.shape[0]
-    # states at phase starts
     starts = np.zeros(n + 1)
     xs = np.zeros(n + 1)
     vs = np.zeros(n + 1)
@@ -434,7 +518,7 @@ def sample_many(x0, v0, a0, jerks, durations, t, out):
         starts[k] = tc
         xs[k], vs[k], as_[k] = x, v, a
         if durations[k] > 0.0:
-            x, v, a = _step(x, v, a, jerks[k], durations[k])
+            x, v, a = _phase(shape, x, v, a, jerks[k], durations[k])
             tc += durations[k]
     starts[n] = tc
     if abs(v) <= REST_TOL_V and abs(a) <= REST_TOL_A:
@@ -451,7 +535,12 @@ def sample_many(x0, v0, a0, jerks, durations, t, out):
         for k in range(n):
             if durations[k] > 0.0 and ti < starts[k] + durations[k]:
                 tau = ti - starts[k]
-                xx, vv, aa = _step(xs[k], vs[k], as_[k], jerks[k], tau)
-                out[i, 0], out[i, 1], out[i, 2], out[i, 3] = xx, vv, aa, jerks[k]
+                if shape == SHAPE_SINE and jerks[k] != 0.0:
+                    xx, vv, aa, jj = _sine_partial(xs[k], vs[k], as_[k], jerks[k],
+                                                   durations[k], tau)
+                else:
+                    xx, vv, aa = _step(xs[k], vs[k], as_[k], jerks[k], tau)
+                    jj = jerks[k]
+                out[i, 0], out[i, 1], out[i, 2], out[i, 3] = xx, vv, aa, jj
                 break
     return out
