@@ -492,6 +492,8 @@ def sine_plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations
 @njit(cache=True)
 def _sine_partial(x, v, a, j, T, tau):
     """State ``tau`` into a half-sine jerk phase ``j sin(pi tau / T)`` of length ``T``."""
+    if T < 1e-150:  # negligible phase (pi / T would overflow)
+        return x + v * tau, v, a, 0.0
     w = math.pi / T
     c = j / w
     wt = w * tau

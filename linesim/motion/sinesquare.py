@@ -7,6 +7,12 @@ differentiable (given zero initial jerk).  Everything else is the bang-bang cons
 ``2 j_max / pi`` of a half-sine phase in place of ``j_max``.  The result is not time optimal
 (it is slower than :func:`linesim.motion.plan` with the same limits), but smoother.
 
+From a state with non-zero acceleration, a phase that reverses it (``a0`` to the opposite
+sign) is a single half-sine, as in the thesis; its jerk builds up slowly, so the
+acceleration crosses zero later than the mean-jerk V_t calculation assumes and the velocity
+can pass ``v_max`` slightly (by at most ``|a0|`` times that phase's length).  From rest, or
+any state with ``a0 = 0``, all limits hold exactly.
+
 * :func:`sine_square_p2p_phases`, :func:`sine_square_p2p_duration`,
   :func:`sine_square_p2p`: rest-to-rest closed form (A.10)-(A.13);
 * :func:`sine_square_plan`: from an arbitrary state ``(x0, v0, a0)`` with zero jerk
