@@ -1,5 +1,16 @@
 """Positioning as a fixed-step continuous sub-simulation: table dynamics (5.2.1),
-cascaded control with master-slave coupling (4.1), trajectory updating (4.2)."""
+cascaded control with master-slave coupling (4.1), trajectory updating (4.2).
+
+Public API: :func:`simulate_positioning` (one positioning action, ``dynamic`` or
+``kinematic`` fidelity) returning a :class:`PositioningResult`; :data:`TRACE_COLUMNS`
+(the columns of its 1 ms trace); :func:`belt_friction_torque` (the friction
+characteristic of Figure 6.1).  Parameters: :class:`linesim.config.ControlParams`.
+The compiled loop (:mod:`._kernel`) is private.
+
+Note on numba's cache: ``cache=True`` keys a compiled function on its own source file
+only, so after changing a callee in another module (``linesim.motion.kernel``,
+``.friction``) delete the ``__pycache__/*.nbi|*.nbc`` files of ``linesim/control``.
+"""
 
 from linesim.control.friction import belt_friction_torque
 from linesim.control.positioning import TRACE_COLUMNS, PositioningResult, simulate_positioning

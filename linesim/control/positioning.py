@@ -23,10 +23,13 @@ How an action runs (``fidelity="dynamic"``)
 4. The action is positioned once the trajectories are finished, a camera sample taken
    after that confirms the panel within ``tolerance`` of the target (6.4: "only after the
    third absolute position measurement ... the controller actually realizes that the
-   panel is positioned correctly") and y is within ``tolerance``; it ends ``settling_time``
-   later (6.2), when the controllers are switched off for patching.  Where no camera sees
-   the panel (or the camera is disabled, or the table is empty) the encoder is all the
-   plant knows, and it confirms x instead (assumption).
+   panel is positioned correctly"; the band is narrowed by half the camera resolution so
+   the true error is within ``tolerance``) and y is within ``tolerance``, both axes below
+   ``rest_velocity``; it ends ``settling_time`` later (6.2), when the controllers are
+   switched off for patching, provided the encoders still show both axes on target
+   (otherwise settling restarts).  Where no camera sees the panel (or the camera is
+   disabled, or the table is empty) the encoder is all the plant knows, and it confirms x
+   instead (assumption).
 
 ``fidelity="kinematic"`` skips the integration: ``duration = max(T_x, T_y) +
 settling_time`` with the time-optimal trajectory times, errors zero, no updates.
