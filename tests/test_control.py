@@ -401,3 +401,16 @@ def test_config_validators_name_the_quantities():
         CameraParams(delay=2.0)
     with pytest.raises(ValueError):
         ControlParams(action={"settling_time": -1.0})
+
+
+def test_slip_disturbance_is_twice_continuously_differentiable():
+    # (5.3): eps in C2.  Discretely: the second difference changes little from step to
+    # step (a jump in eps'' would change it by the order of eps'' itself)
+    ts = 1e-3
+    for seed in range(3):
+        d = simulate_positioning("table1", (-0.25, 0.2), (0.65, 0.2), panel_mass=20.0,
+                                 panel_length=3.0, rng=np.random.default_rng(seed),
+                                 record=True).trace
+        dd = np.diff(d.eps_x1.values, 2) / ts**2
+        assert np.max(np.abs(dd)) > 0.1  # there is slip acceleration to look at
+        assert np.max(np.abs(np.diff(dd))) <= 0.2 * np.max(np.abs(dd))
