@@ -3,7 +3,8 @@
 Prints, for the three modes of 5.2.1 (table 1 alone, table 2 alone, coupled):
 
 * integration steps per second of the compiled 1 ms loop (kernel only, and through the
-  Python entry point :func:`simulate_positioning`), mean and worst time per action;
+  Python entry point :func:`simulate_positioning`), mean, 99th percentile and worst time
+  per action (the worst is dominated by scheduler noise on a shared machine);
 * the time per action of the ``kinematic`` fidelity for comparison;
 * over a typical panel program (a 2 m panel with twelve patch positions and the two
   handover positions, as in Figure 3.9 / 6.4), how much longer the dynamic actions take
@@ -65,7 +66,7 @@ def bench_modes(n: int, seed: int) -> None:
     params = ControlParams()
     simulate_positioning("coupled", (1.0, 0.1), (1.2, 0.2))  # compile
     print(f"{'mode':8s} {'kernel steps/s':>15s} {'entry steps/s':>14s} {'mean/action':>12s} "
-          f"{'worst/action':>13s} {'mean steps':>11s} {'kinematic/action':>17s}")
+          f"{'p99/action':>11s} {'worst/action':>13s} {'mean steps':>11s} {'kinematic/action':>17s}")
     for mode in ("table1", "table2", "coupled"):
         rng = np.random.default_rng(seed)
         moves = _moves(rng, mode, n)
@@ -94,7 +95,8 @@ def bench_modes(n: int, seed: int) -> None:
                                  fidelity="kinematic")
         t_kin = time.perf_counter() - t0
         print(f"{mode:8s} {steps / t_kernel:15.3e} {steps_e / sum(per):14.3e} "
-              f"{1e3 * np.mean(per):9.3f} ms {1e3 * np.max(per):10.3f} ms "
+              f"{1e3 * np.mean(per):9.3f} ms {1e3 * np.percentile(per, 99):8.3f} ms "
+              f"{1e3 * np.max(per):10.3f} ms "
               f"{steps_e / n:11.0f} {1e6 * t_kin / n:14.1f} us")
 
 
