@@ -188,8 +188,8 @@ class ControllerParams(Model):
     """
 
     sample_time: float = Field(1e-3, gt=0, description="T_s [s], Symbols chapter")
-    position_gain_x: float = Field(40.0, gt=0, description="K_x [1/s] (tuned)")
-    velocity_kp_x: float = Field(60.0, ge=0, description="[1/s] times nominal mass (tuned)")
+    position_gain_x: float = Field(50.0, gt=0, description="K_x [1/s] (tuned)")
+    velocity_kp_x: float = Field(100.0, ge=0, description="[1/s] times nominal mass (tuned)")
     velocity_ki_x: float = Field(900.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
     feedforward_x: float = Field(1.0, ge=0, le=2, description="share of inertia FF (tuned)")
     position_gain_y: float = Field(40.0, gt=0, description="K_y [1/s] (tuned)")
@@ -204,6 +204,22 @@ class ControllerParams(Model):
     update_deadband: float = Field(
         1e-4, ge=0, description="[m] corrections below the camera resolution are ignored"
     )
+
+
+class LateralCoupling(Model):
+    """How the panel couples the slides laterally.
+
+    Default ``stiffness = 0``: rigid, the fixed coupling of (5.3) with eps_y = 0 and the
+    lumped mass (5.4c).  The thesis also calls the lateral coupling "rather loose" (4.1)
+    and measures a 0.5 mm slide-to-slide difference that vanishes by the end of a coupled
+    move (Figure 6.3); a positive stiffness models that as a spring-damper between each
+    clamping slide and the panel, and ``initial_offset`` starts slide 2 that much beside
+    slide 1 (values assumed; the thesis gives none).
+    """
+
+    stiffness: float = Field(0.0, ge=0, description="[N/m] per slide; 0 = rigid (5.3)")
+    damping: float = Field(400.0, ge=0, description="[N s/m] per slide (assumption)")
+    initial_offset: float = Field(0.0, description="[m] y_r2 - y_r1 at the start (coupled)")
 
 
 class ActionParams(Model):
@@ -229,4 +245,5 @@ class ControlParams(Model):
     camera: CameraParams = Field(default_factory=CameraParams)
     controller: ControllerParams = Field(default_factory=ControllerParams)
     action: ActionParams = Field(default_factory=ActionParams)
+    lateral: LateralCoupling = Field(default_factory=LateralCoupling)
     limits: RobotLimits = Field(default_factory=RobotLimits)

@@ -19,7 +19,10 @@ mode of 5.2.1) ``m_bar = J / r^2`` and there is no slip; a single table carrying
 panel is the third mode (the other table's terms dropped).
 
 y (lateral).  Rigid coupling, eps_y = 0 (5.3): ``m_bar_y y_ddot = sum_i (F_i - F_f,i)``
-with ``m_bar_y = m_p + sum_i m_r,i`` (5.4c).
+with ``m_bar_y = m_p + sum_i m_r,i`` (5.4c).  Option (``LateralCoupling.stiffness > 0``):
+the coupling is "rather loose" laterally (4.1), so each slide carries the panel through a
+spring-damper and the slides, each with its own friction, move as separate bodies; this
+reproduces the small slide-to-slide difference of Figure 6.3.
 
 Friction with stiction (Karnopp): a degree of freedom at rest stays at rest while the
 other forces do not exceed the summed breakaway forces of the drives on it; see
@@ -94,7 +97,10 @@ P_FYVS = 51
 P_FYD = 52
 P_FXVS = 53
 P_VREST = 54
-N_P = 55
+P_KLAT = 55  # lateral belt-panel stiffness [N/m] (0: rigid, 5.3)
+P_CLAT = 56  # its damping [N s/m]
+P_DY2 = 57  # initial y of slide 2 minus slide 1 while coupled [m]
+N_P = 58
 
 # --- per-table parameter indices (rows: table 1, table 2) --------------------------------
 T_FS = 0  # breakaway force [N]
@@ -113,7 +119,7 @@ TRACE_COLUMNS = (
     "x_r1", "x_r2", "v_r1", "v_r2", "x_p", "v_p",
     "y_r1", "y_r2", "vy_r1", "vy_r2", "y_p",
     "M_r1", "M_r2", "F_r1", "F_r2", "eps_x1", "eps_x2",
-    "camera_sample", "camera_used", "update", "x_target", "y_target",
+    "camera_sample", "camera_used", "updated", "x_target", "y_target",
 )
 (C_T, C_XT, C_VT, C_AT, C_YT, C_VYT, C_AYT, C_XR1, C_XR2, C_VR1, C_VR2, C_XP, C_VP,
  C_YR1, C_YR2, C_VYR1, C_VYR2, C_YP, C_M1, C_M2, C_F1, C_F2, C_E1, C_E2,
@@ -162,7 +168,8 @@ def _karnopp(v: float, f_ext: float, f_kin: float, f_cap: float, mass: float,
 
     At rest (``v == 0``) the body sticks while ``|f_ext| <= f_cap`` and breaks away against
     the breakaway force otherwise; sliding, the kinetic friction ``f_kin`` (evaluated at
-    ``v``) opposes and a zero crossing of the velocity ends in rest.
+    ``v``) opposes and a zero crossing of the velocity ends in rest (unless there is no
+    static friction, ``f_cap == 0``: purely viscous).
     """
     if v == 0.0:
         if abs(f_ext) <= f_cap:
@@ -171,7 +178,7 @@ def _karnopp(v: float, f_ext: float, f_kin: float, f_cap: float, mass: float,
         return a * dt, a
     a = (f_ext - f_kin) / mass
     vn = v + a * dt
-    if vn * v < 0.0:
+    if vn * v < 0.0 and f_cap > 0.0:
         return 0.0, -v / dt
     return vn, a
 
@@ -239,8 +246,16 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
     # states
     q = x_start  # master belt position
     vq = 0.0
-    y = y_start
-    vy = 0.0
+    compliant = has_panel and p[P_KLAT] > 0.0
+    ys = np.full(2, y_start)  # slide positions and velocities
+    vys = np.zeros(2)
+    if coupled and compliant:
+        ys[other] += p[P_DY2] if other == 1 else -p[P_DY2]
+    yp = 0.5 * (ys[0] + ys[1]) if coupled else y_start  # panel (spring equilibrium)
+    vyp = 0.0
+    y_meas = np.zeros(2)
+    vref_y = np.zeros(2)
+    vref_y_prev = np.zeros(2)
     m_act = np.zeros(2)  # actual torques [N m]
     f_act = np.zeros(2)  # actual forces [N]
     ix = np.zeros(2)  # velocity-controller integrators
@@ -252,7 +267,6 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
     eps_d = np.zeros(2)
     eps_dd = np.zeros(2)
     vref_x_prev = 0.0
-    vref_y_prev = 0.0
     v_belt = np.zeros(2)
     m_cmd = np.zeros(2)
     f_cmd = np.zeros(2)
@@ -286,7 +300,8 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
         y_done = t >= ty_len
         x_p = q + eps[master]
         xr_meas = _quantise(q, p[P_QX])
-        y_meas = _quantise(y, p[P_QY])
+        for i in range(2):
+            y_meas[i] = _quantise(ys[i], p[P_QY])
 
         # ---- camera and trajectory updating (4.2.2, Algorithm 6 lines 6-10) ------------
         cam_sample = np.nan
@@ -313,14 +328,11 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 q_head = (q_head + 1) % _QUEUE
                 q_len -= 1
                 cam_used = xp_meas
-                if taken >= tx0 + tx_len - 1e-9 and abs(xp_meas - x_goal) <= tol:
-                    x_confirmed = True  # a sample taken after the trajectory confirms (6.4)
-                    continue
-                x_confirmed = False
                 # corrected end point: the belt has to go e_x further than the panel must
                 # (the sign of Algorithm 6 line 9 read physically, see positioning.py)
                 new_target = x_goal + e_x
                 if abs(new_target - x_target) > p[P_DEADBAND]:
+                    x_confirmed = False
                     x0, v0, a0 = xt, vt, at  # line 8: smooth continuation
                     if plan_kernel(x0, v0, a0, new_target, p[P_VX], p[P_AX], p[P_JX],
                                    jx, dx) < 0:
@@ -332,13 +344,23 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                     updates += 1
                     upd = 1.0
                     positioned = False
+                else:
+                    # a sample taken after the trajectory ended confirms the panel on target
+                    # (6.4); the band is narrowed by half the camera resolution so that the
+                    # true error is within the tolerance
+                    x_confirmed = (taken >= tx0 + tx_len - 1e-9
+                                   and abs(xp_meas - x_goal) <= tol - 0.5 * p[P_QCAM])
         if not cam_on or not visible:
             # no absolute measurement: the plant only knows the encoder (assumption)
             x_confirmed = (x_done and abs(xr_meas - x_target) <= tol
                            and abs(vq) <= p[P_VREST])
 
         # ---- end of the action: positioned, then settling (6.2) ------------------------
-        y_ok = y_done and abs(y_meas - y_goal) <= tol and abs(vy) <= p[P_VREST]
+        y_ok = y_done
+        for i in range(2):
+            if i == master or coupled:
+                y_ok = (y_ok and abs(y_meas[i] - y_goal) <= tol
+                        and abs(vys[i]) <= p[P_VREST])
         if not positioned and x_confirmed and y_ok:
             positioned = True
             t_pos = t
@@ -350,11 +372,8 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 positioned = False
         # ---- position controllers (Figure 4.1): v_ref = v_t - e_v, e_v = K (x_r - x_t) -
         vref_x = vt - p[P_KX] * (xr_meas - xt)
-        vref_y = vyt - p[P_KY] * (y_meas - yt)
         aff_x = (vref_x - vref_x_prev) / ts  # numerical differentiation (4.1)
-        aff_y = (vref_y - vref_y_prev) / ts
         vref_x_prev = vref_x
-        vref_y_prev = vref_y
 
         # belt velocities
         v_belt[master] = vq
@@ -377,7 +396,10 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 ix[i] = ix_new
             m_cmd[i] = u * r
             # y: both tables follow the same trajectory independently (4.1)
-            ey = vref_y - vy
+            vref_y[i] = vyt - p[P_KY] * (y_meas[i] - yt)
+            aff_y = (vref_y[i] - vref_y_prev[i]) / ts
+            vref_y_prev[i] = vref_y[i]
+            ey = vref_y[i] - vys[i]
             uy = mnom_y * (p[P_KFFY] * aff_y + p[P_KPY] * ey + iy[i])
             iy_new = iy[i] + p[P_KIY] * ey * ts
             if abs(uy) > f_lim_y:
@@ -403,14 +425,14 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 xr_i = q if i == master else x_p - eps[i]
                 row[C_XR1 + i] = xr_i if active else np.nan
                 row[C_VR1 + i] = v_belt[i] if active else np.nan
-                row[C_YR1 + i] = y if active else np.nan
-                row[C_VYR1 + i] = vy if active else np.nan
+                row[C_YR1 + i] = ys[i] if active else np.nan
+                row[C_VYR1 + i] = vys[i] if active else np.nan
                 row[C_M1 + i] = m_act[i] if active else np.nan
                 row[C_F1 + i] = f_act[i] if active else np.nan
                 row[C_E1 + i] = eps[i] if (active and has_panel) else np.nan
             row[C_XP] = x_p if has_panel else np.nan
             row[C_VP] = vq + eps_d[master] if has_panel else np.nan
-            row[C_YP] = y if has_panel else np.nan
+            row[C_YP] = yp if has_panel else np.nan
             row[C_CAM] = cam_sample
             row[C_CAMU] = cam_used
             row[C_UPD] = upd
@@ -456,17 +478,35 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
             q += 0.5 * (vq + vq_new) * dt
             vq = vq_new
             # y
-            fy_ext = f_act[master] + (f_act[other] if coupled else 0.0)
-            fy_kin = n_belts * kinetic_friction(vy, p[P_FYS], p[P_FYC], p[P_FYVS], p[P_FYD])
-            vy_new, _ = _karnopp(vy, fy_ext, fy_kin, n_belts * p[P_FYS], mass_y, dt)
-            y += 0.5 * (vy + vy_new) * dt
-            vy = vy_new
+            if compliant:
+                # option: the panel on a lateral spring-damper to each clamping slide
+                f_panel = 0.0
+                for i in range(2):
+                    if i == master or coupled:
+                        fs = p[P_KLAT] * (ys[i] - yp) + p[P_CLAT] * (vys[i] - vyp)
+                        f_panel += fs
+                        fk = kinetic_friction(vys[i], p[P_FYS], p[P_FYC], p[P_FYVS], p[P_FYD])
+                        vn, _ = _karnopp(vys[i], f_act[i] - fs, fk, p[P_FYS], p[P_MR], dt)
+                        ys[i] += 0.5 * (vys[i] + vn) * dt
+                        vys[i] = vn
+                vyp_new = vyp + f_panel / mp * dt
+                yp += 0.5 * (vyp + vyp_new) * dt
+                vyp = vyp_new
+            else:
+                vy = vys[master]
+                fy_ext = f_act[master] + (f_act[other] if coupled else 0.0)
+                fy_kin = n_belts * kinetic_friction(vy, p[P_FYS], p[P_FYC], p[P_FYVS],
+                                                    p[P_FYD])
+                vy_new, _ = _karnopp(vy, fy_ext, fy_kin, n_belts * p[P_FYS], mass_y, dt)
+                y = ys[master] + 0.5 * (vy + vy_new) * dt
+                ys[0] = ys[1] = yp = y
+                vys[0] = vys[1] = vyp = vy_new
 
     t_end = k * ts
     x_p = q + eps[master]
     out[R_DURATION] = t_end
     out[R_ERR_X] = (x_p if has_panel else q) - x_goal
-    out[R_ERR_Y] = y - y_goal
+    out[R_ERR_Y] = (yp if has_panel else ys[master]) - y_goal
     out[R_UPDATES] = updates
     out[R_PEAK_M] = peak_m / p[P_MN]
     out[R_PEAK_F] = peak_f / p[P_FN]

@@ -23,10 +23,13 @@ How an action runs (``fidelity="dynamic"``)
 4. The action is positioned once the trajectories are finished, a camera sample taken
    after that confirms the panel within ``tolerance`` of the target (6.4: "only after the
    third absolute position measurement ... the controller actually realizes that the
-   panel is positioned correctly") and y is within ``tolerance``; it ends ``settling_time``
-   later (6.2), when the controllers are switched off for patching.  Where no camera sees
-   the panel (or the camera is disabled, or the table is empty) the encoder is all the
-   plant knows, and it confirms x instead (assumption).
+   panel is positioned correctly"; the band is narrowed by half the camera resolution so
+   the true error is within ``tolerance``) and y is within ``tolerance``, both axes below
+   ``rest_velocity``; it ends ``settling_time`` later (6.2), when the controllers are
+   switched off for patching, provided the encoders still show both axes on target
+   (otherwise settling restarts).  Where no camera sees the panel (or the camera is
+   disabled, or the table is empty) the encoder is all the plant knows, and it confirms x
+   instead (assumption).
 
 ``fidelity="kinematic"`` skips the integration: ``duration = max(T_x, T_y) +
 settling_time`` with the time-optimal trajectory times, errors zero, no updates.
@@ -159,6 +162,9 @@ def _pack(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...], tuple[f
     p[K.P_SETTLE] = act.settling_time
     p[K.P_TMAX] = act.max_duration
     p[K.P_VREST] = act.rest_velocity
+    p[K.P_KLAT] = params.lateral.stiffness
+    p[K.P_CLAT] = params.lateral.damping
+    p[K.P_DY2] = params.lateral.initial_offset
     p[K.P_FYS], p[K.P_FYC], p[K.P_FYVS], p[K.P_FYD] = slide_coefficients(params.friction_y)
     normal = belt_coefficients(fr, tb, ac, fr.breakaway_ratio)
     high = belt_coefficients(fr, tb, ac, fr.breakaway_ratio_high)
@@ -257,6 +263,10 @@ def simulate_positioning(
     if rng is not None:
         high_draw = rng.random(2) < fr.high_breakaway_probability
         gains = np.exp(sl.variation * rng.standard_normal((2, 2)))
+        if mode == "coupled":
+            # one panel clamped by both belts slips against both alike (the belts run at
+            # the same speed, 6.2); only the band-limited noise differs between them
+            gains[1] = gains[0]
         tab[:, K.T_W:K.T_W + 3] = rng.standard_normal((2, 3)) / np.sqrt(3.0)
         tab[:, K.T_OM:K.T_OM + 3] = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
         tab[:, K.T_PH:K.T_PH + 3] = rng.uniform(0.0, 2 * np.pi, (2, 3))
@@ -287,7 +297,7 @@ def simulate_positioning(
     df = None
     if record:
         df = pd.DataFrame(trace[: int(out[K.R_ROWS])], columns=list(K.TRACE_COLUMNS))
-        df["update"] = df["update"] > 0.5
+        df["updated"] = df["updated"] > 0.5
     return PositioningResult(
         duration=float(out[K.R_DURATION]),
         error_x=float(out[K.R_ERR_X]),
