@@ -9,4 +9,5 @@ from linesim.optimize.program import (  # noqa: E402
     build_program,
     panel_to_robot,
     program_from_patches,
+    program_from_placements,
 )

@@ -54,6 +54,7 @@ __all__ = [
     "build_program",
     "panel_to_robot",
     "program_from_patches",
+    "program_from_placements",
     "robot_to_panel",
     "zone_of",
 ]
@@ -301,19 +302,50 @@ def build_program(
     if reason is not None:
         return _rejected(panel.id, side, L, W, reason, config)
     defects = list(sanity(list(defects)))
-
-    zones: list[list] = [[], [], []]
-    zone_labels: list[list[int]] = [[], [], []]
-    n_patches = 0
-    for di, d in enumerate(defects):
+    groups = []
+    for d in defects:
         pl = placer(d.polygon, panel.outline, radius=config.patch_radius)
         if not pl.feasible:
             why = pl.reason or "no feasible patch placement"
             return _rejected(panel.id, side, L, W, f"defect {d.id!r}: {why}", config)
-        centers = np.asarray(pl.centers, dtype=np.float64).reshape(-1, 2)
+        groups.append((d.id, pl.centers))
+    return program_from_placements(L, W, groups, config, panel_id=panel.id, side=side,
+                                   rng=rng, _t0=t0)
+
+
+def program_from_placements(
+    length: float,
+    width: float,
+    groups: Sequence[tuple[str, ArrayLike]],
+    config: ProgramConfig | None = None,
+    *,
+    panel_id: str = "",
+    side: str = "top",
+    rng: np.random.Generator | None = None,
+    _t0: float | None = None,
+) -> Program:
+    """Plan the program for the patches of each defect, ``groups = [(defect_id, centers)]``.
+
+    ``centers`` are the defect's patch positions ((k, 2) [m], panel coordinates).  The
+    patches of one defect form one cluster (3.2.2) within each zone; each zone is planned
+    between its fixed end nodes (see the module docstring).  This is :func:`build_program`
+    after the sanity check and placement.
+    """
+    t0 = time.perf_counter() if _t0 is None else _t0
+    config = ProgramConfig() if config is None else config
+    rng = np.random.default_rng(config.path.seed) if rng is None else rng
+    L, W = float(length), float(width)
+    reason = _check_panel(L, W, config)
+    if reason is not None:
+        return _rejected(panel_id, side, L, W, reason, config)
+    zones: list[list] = [[], [], []]
+    zone_labels: list[list[int]] = [[], [], []]
+    n_patches = 0
+    for di, (did, centers) in enumerate(groups):
+        centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
         for k, xy in enumerate(panel_to_robot(centers, W)):
             z = _ZONES.index(zone_of(xy[0], L, config.x_ho))
-            zones[z].append((xy, d.id, k))
+            zones[z].append((xy, did, k))
             zone_labels[z].append(di)  # 3.2.2: one cluster per defect (within a zone)
             n_patches += 1
 
@@ -333,5 +365,5 @@ def build_program(
         ordered.append(seq)
         prev_y = seq[-1][0][1] if seq else start[1]
         start = np.array([ends[z][0][0], prev_y if ends[z][1] else ends[z][0][1]])
-    meta = {"defects": len(defects), "patches": n_patches, "cost": c.path.cost}
-    return _assemble(panel.id, side, L, W, ordered, c, c.path.method, t0, meta)
+    meta = {"defects": len(groups), "patches": n_patches, "cost": c.path.cost}
+    return _assemble(panel_id, side, L, W, ordered, c, c.path.method, t0, meta)

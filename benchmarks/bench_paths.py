@@ -1,0 +1,134 @@
+"""Path-planning quality and speed (3.2.5) against LKH (elkai) as the oracle.
+
+For each instance family, arc cost and method this prints the mean cost relative to the
+oracle, relative to the from-left-to-right path, and the median computing time, after a
+compilation warm-up.  Instances (seeded):
+
+* ``side2m-N``: a 2 m x 0.5 m panel side with N = 10, 20, 40 uniformly random patches;
+* ``exB-1000``: the thesis's Example B, 50 m x 0.5 m with 1000 uniform nodes (3.2.5: l2r
+  185.1 m in 0.012 s, LSRH 128.0 m in 0.050 s, LS 149.9 m after 105 s; Euclidean).
+
+The oracle solves the open path with fixed ends as a closed tour through a dummy node joined
+to the start and end node at zero cost and to every other node at a prohibitive cost; the
+tour is checked to pass start - dummy - end.  Costs go to LKH as integers (see
+``lkh_open_path``); the oracle's path cost is then evaluated in floating point.
+
+Run: ``PYTHONPATH=. python benchmarks/bench_paths.py [--quick]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import elkai
+import numpy as np
+
+from linesim.config import AntColonyConfig, PathConfig, RecedingHorizonConfig
+from linesim.optimize import cost_matrix, path_cost, plan_path
+
+#: LKH reads integer weights and multiplies them by its PRECISION (100) in 32-bit ints:
+#: costs are scaled so that the dummy node's prohibitive arcs weigh this much.
+BIG_WEIGHT = 10_000_000
+
+
+def lkh_open_path(C: np.ndarray, s: int, e: int, j_upper: float, runs: int):
+    """Fixed-end open path by LKH: a closed tour through a dummy node joined to s and e.
+
+    The dummy's arcs to s and e cost 0, all its other arcs ``BIG_WEIGHT``, which is twice
+    the cost ``j_upper`` of a known path (l2r): a tour not passing s - dummy - e costs more
+    than that path, so LKH's tour does pass it; this is checked.  Returns (path, seconds).
+    """
+    n = len(C)
+    scale = BIG_WEIGHT / (2.0 * j_upper)
+    D = np.full((n + 1, n + 1), BIG_WEIGHT, dtype=np.int64)
+    D[:n, :n] = np.rint(C * scale).astype(np.int64)
+    D[n, n] = 0
+    D[n, s] = D[s, n] = D[n, e] = D[e, n] = 0
+    t0 = time.perf_counter()
+    tour = elkai.DistanceMatrix(D.tolist()).solve_tsp(runs=runs)[:-1]
+    dt = time.perf_counter() - t0
+    k = tour.index(n)
+    tour = tour[k + 1 :] + tour[:k]  # the path between the dummy's two neighbours
+    if tour[0] != s:
+        tour = tour[::-1]
+    if tour[0] != s or tour[-1] != e or sorted(tour) != list(range(n)):
+        raise RuntimeError(f"LKH tour does not pass start - dummy - end ({s}, {e})")
+    return np.array(tour), dt
+
+
+def instances(quick: bool):
+    seeds = 2 if quick else 5
+    for n in (10, 20, 40):
+        yield f"side2m-{n}", [_uniform(n, 2.0, 0.5, s) for s in range(seeds)]
+    yield "exB-1000", [_uniform(1000, 50.0, 0.5, s) for s in range(1 if quick else 3)]
+
+
+def _uniform(n, length, width, seed):
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(0, length, n), rng.uniform(0, width, n)])
+
+
+def methods(n: int):
+    """(label, method, config, time_budget): the thesis defaults, budgets for the slow ones."""
+    big = n > 200
+    out = [
+        ("l2r", "l2r", PathConfig(), None),
+        ("nn", "nn", PathConfig(), None),
+        ("aco", "aco", PathConfig(), 2.0 if big else None),
+        ("ls", "ls", PathConfig(), 10.0 if big else None),
+        ("lsrh", "lsrh", PathConfig(), None),
+        ("lsrh+3kicks", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(restarts=3)), None),
+    ]
+    if not big:
+        out.insert(3, ("aco M=200,rho=.01", "aco",
+                       PathConfig(aco=AntColonyConfig(ants=200, rho=0.01)), None))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer seeds")
+    args = ap.parse_args()
+    warm = _uniform(30, 1.0, 0.5, 99)
+    for _, m, cfg, _ in methods(30):
+        for cost in ("time", "euclid"):
+            plan_path(warm, m, cost, config=cfg)
+    print(f"{'instance':<10} {'cost':<6} {'method':<18} {'J/LKH':>7} {'J/l2r':>7} "
+          f"{'time ms':>9} {'LKH ms':>8}  J (mean)")
+    for name, xys in instances(args.quick):
+        n = len(xys[0])
+        for cost in ("euclid", "time"):
+            oracle, otimes = [], []
+            l2r = []
+            for xy in xys:
+                C = cost_matrix(xy, cost)
+                base = plan_path(xy, "l2r", cost)
+                l2r.append(base.cost)
+                p, dt = lkh_open_path(C, int(base.order[0]), int(base.order[-1]), base.cost,
+                                      runs=1 if n > 200 else 5)
+                oracle.append(path_cost(C, p))
+                otimes.append(dt)
+            for label, m, cfg, budget in methods(n):
+                r_or, r_l2r, times, js = [], [], [], []
+                for xy, jo, jl in zip(xys, oracle, l2r, strict=True):
+                    res = plan_path(xy, m, cost, config=cfg, time_budget=budget,
+                                    rng=np.random.default_rng(0))
+                    r_or.append(res.cost / jo)
+                    r_l2r.append(res.cost / jl)
+                    times.append(res.computing_time)
+                    js.append(res.cost)
+                unit = "s" if cost == "time" else "m"
+                flag = " (budget)" if budget else ""
+                print(f"{name:<10} {cost:<6} {label:<18} {np.mean(r_or):7.4f} "
+                      f"{np.mean(r_l2r):7.4f} {1e3 * statistics.median(times):9.2f} "
+                      f"{1e3 * statistics.median(otimes):8.1f}  {np.mean(js):.3f} {unit}{flag}",
+                      flush=True)
+            print(f"{name:<10} {cost:<6} {'LKH (oracle)':<18} {1.0:7.4f} "
+                  f"{np.mean(np.array(oracle) / np.array(l2r)):7.4f} "
+                  f"{1e3 * statistics.median(otimes):9.2f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
