@@ -9,6 +9,11 @@ from linesim, so every layer may read its defaults from here.
 from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
+from linesim.config.placement import PlacementConfig  # noqa: E402,F401
+from linesim.config.panels import PanelGeneratorConfig  # noqa: E402,F401
+
+__all__ += ["PlacementConfig", "PanelGeneratorConfig"]
+
 from linesim.config.path import (  # noqa: E402
     AntColonyConfig,
     LocalSearchConfig,
