@@ -29,8 +29,9 @@ class FakePlacement:
     reason: str | None
 
 
-def fake_placer(polygon, outline, *, radius):
+def fake_placer(polygon, outline, *, config):
     """One patch per 2R of the defect's bounding-box length, along its x-axis."""
+    radius = config.radius
     x0, y0, x1, y1 = polygon.bounds
     if y1 - y0 > 0.2:
         return FakePlacement(np.empty((0, 2)), 0, False, False, "defect too big to patch")
@@ -98,7 +99,7 @@ def test_programs_respect_zones_fixed_ends_and_durations():
     for _ in range(CASES):
         panel = random_panel(rng)
         prog = build(panel, config, rng=np.random.default_rng(1))
-        placements = {d.id: fake_placer(d.polygon, panel.outline, radius=0.015).centers
+        placements = {d.id: fake_placer(d.polygon, panel.outline, config=config.placement).centers
                       for d in panel.top}
         check_program(prog, config, placements)
         assert prog.duration == pytest.approx(sum(mv.duration for mv in prog.moves))
@@ -211,3 +212,24 @@ def test_program_config_defaults_and_checks():
         ProgramConfig(x_ho=0.0)
     with pytest.raises(ValidationError, match="x_lb21"):
         ProgramConfig(x_lb21=-0.1)
+
+
+def test_build_program_with_the_real_sanity_check_and_placement():
+    from linesim.optimize import place_patches, sanity_check
+
+    rng = np.random.default_rng(6)
+    config = ProgramConfig()
+    for _ in range(max(CASES // 4, 3)):
+        length = float(rng.choice([1.015, 2.015, 3.015]))
+        defects = tuple(
+            Defect(f"d{i}", shapely.Point(rng.uniform(0.05, length - 0.05),
+                                          rng.uniform(0.05, 0.45)).buffer(0.006, 8))
+            for i in range(int(rng.integers(1, 12)))
+        )
+        panel = Panel("p", length, 0.5, 0.024, 10.0, rectangle_outline(length, 0.5),
+                      top=defects)
+        prog = build_program(panel, "top", config)
+        kept = sanity_check(list(defects))
+        placements = {d.id: place_patches(d.polygon, panel.outline,
+                                          config=config.placement).centers for d in kept}
+        check_program(prog, config, placements)

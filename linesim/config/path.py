@@ -8,6 +8,7 @@ from pydantic import Field, model_validator
 
 from linesim.config._base import Model
 from linesim.config.motion import RobotLimits
+from linesim.config.placement import PlacementConfig
 
 CostKind = Literal["time", "euclid"]
 
@@ -100,7 +101,7 @@ class ProgramConfig(Model):
     )
     # 5.1: x_fi = [0, y_cnv1]; "the longitudinal position is irrelevant".
     x_fi: float = Field(0.0, description="longitudinal feed-in position [m] (5.1: 0)")
-    # 3.1: cylindrical patches of radius R = 15 mm (passed on to the patch placement).
-    patch_radius: float = Field(0.015, gt=0.0, description="patch radius R [m] (3.1)")
+    # The patch placement's own settings (3.1; patch radius R = 15 mm there).
+    placement: PlacementConfig = Field(default_factory=PlacementConfig)
     limits: RobotLimits = Field(default_factory=RobotLimits)
     path: PathConfig = Field(default_factory=PathConfig)

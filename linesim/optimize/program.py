@@ -284,8 +284,8 @@ def build_program(
     Steps: sanity check (3.1.4), patch placement per defect (3.1), clustering and path
     planning per zone (3.2), then the moves of 5.1.  ``placer`` and ``sanity`` default to
     :func:`linesim.optimize.place_patches` and :func:`linesim.optimize.sanity_check`
-    (``placer(polygon, outline, radius=R)`` returns an object with ``centers`` ((k, 2)
-    array [m]), ``feasible`` and ``reason``).  A defect that cannot be patched rejects
+    (``placer(polygon, outline, config=config.placement)`` returns an object with
+    ``centers`` ((k, 2) array [m]), ``feasible`` and ``reason``; tests inject doubles).  A defect that cannot be patched rejects
     the side, with the defect and the placement's reason in ``Program.reason``.
     """
     t0 = time.perf_counter()
@@ -304,7 +304,7 @@ def build_program(
     defects = list(sanity(list(defects)))
     groups = []
     for d in defects:
-        pl = placer(d.polygon, panel.outline, radius=config.patch_radius)
+        pl = placer(d.polygon, panel.outline, config=config.placement)
         if not pl.feasible:
             why = pl.reason or "no feasible patch placement"
             return _rejected(panel.id, side, L, W, f"defect {d.id!r}: {why}", config)
