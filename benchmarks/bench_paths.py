@@ -79,6 +79,7 @@ def methods(n: int):
         ("aco", "aco", PathConfig(), 2.0 if big else None),
         ("ls", "ls", PathConfig(), 10.0 if big else None),
         ("lsrh", "lsrh", PathConfig(), None),
+        ("lsrh h_o=30", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(h_o=30)), None),
         ("lsrh+3kicks", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(restarts=3)), None),
     ]
     if not big:

@@ -91,7 +91,8 @@ def test_pair_costs_and_path_cost_agree_with_matrix():
 
 
 def test_bad_inputs_name_the_quantity():
-    with pytest.raises(ValueError, match=r"cost must be one of \['euclid', 'time'\], got 'manhattan'"):
+    with pytest.raises(ValueError,
+                       match=r"cost must be one of \['euclid', 'time'\], got 'manhattan'"):
         cost_matrix([[0, 0], [1, 1]], "manhattan")
     with pytest.raises(ValueError, match=r"xy must be an \(n, 2\) array .* got shape \(3,\)"):
         cost_matrix([0, 1, 2])

@@ -245,7 +245,8 @@ def test_bad_arguments_name_the_quantity():
     xy = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
     with pytest.raises(ValueError, match=r"path method must be one of .* got 'tabu'"):
         plan_path(xy, "tabu")
-    with pytest.raises(ValueError, match="time_budget must be a positive number of seconds, got -1"):
+    with pytest.raises(ValueError, match="time_budget must be a positive number of seconds, "
+                                         "got -1"):
         plan_path(xy, time_budget=-1)
     with pytest.raises(ValueError, match="start and end node must differ for n=3 nodes, got 1"):
         plan_path(xy, start=1, end=1)

@@ -285,8 +285,9 @@ def build_program(
     planning per zone (3.2), then the moves of 5.1.  ``placer`` and ``sanity`` default to
     :func:`linesim.optimize.place_patches` and :func:`linesim.optimize.sanity_check`
     (``placer(polygon, outline, config=config.placement)`` returns an object with
-    ``centers`` ((k, 2) array [m]), ``feasible`` and ``reason``; tests inject doubles).  A defect that cannot be patched rejects
-    the side, with the defect and the placement's reason in ``Program.reason``.
+    ``centers`` ((k, 2) array [m]), ``feasible`` and ``reason``; tests inject doubles).
+    A defect that cannot be patched rejects the side, with the defect and the placement's
+    reason in ``Program.reason``.
     """
     t0 = time.perf_counter()
     config = ProgramConfig() if config is None else config

@@ -72,7 +72,7 @@ def _expired(deadline: float) -> bool:
 
 @njit(cache=True)
 def nearest_neighbour(C, start: int, end: int):
-    """(3.9): from ``start`` always to the cheapest unvisited node, ``end`` last; ties -> lowest index."""
+    """(3.9): from ``start`` to the cheapest unvisited node, ``end`` last; ties: lowest index."""
     n = C.shape[0]
     p = np.empty(n, dtype=np.int64)
     used = np.zeros(n, dtype=np.bool_)

@@ -158,7 +158,8 @@ def lsrh(problem: PathProblem, config: PathConfig, rng: np.random.Generator):
     p = left_to_right(problem)
     status, _ = K.receding_horizon(
         problem.xy, problem.no_y, COSTS[problem.cost], limits_array(problem.limits), p,
-        h.h_o, h.h_i, config.ls.iterations_per_node, h.restarts, problem.seed_state(rng), problem.deadline,
+        h.h_o, h.h_i, config.ls.iterations_per_node, h.restarts, problem.seed_state(rng),
+        problem.deadline,
     )
     return p, K.STATUS[status]
 
