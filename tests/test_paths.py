@@ -269,3 +269,9 @@ def test_config_checks_its_ranges():
     assert (d.alpha, d.beta, d.rho, d.ants, d.iterations, d.elitist_weight) == (1, 5, 0.2, None,
                                                                                 70, 1.0)
     assert (RecedingHorizonConfig().h_o, RecedingHorizonConfig().h_i) == (20, 4)
+
+
+def test_warm_up_runs_every_builtin_method():
+    from linesim.optimize.paths import warm_up
+
+    assert warm_up() >= 0.0

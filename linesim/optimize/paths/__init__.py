@@ -13,7 +13,7 @@ from linesim.optimize.paths.methods import (
     left_to_right,
     register_method,
 )
-from linesim.optimize.paths.planner import EXACT_CLUSTER_SIZE, PathResult, plan_path
+from linesim.optimize.paths.planner import EXACT_CLUSTER_SIZE, PathResult, plan_path, warm_up
 
 __all__ = [
     "EXACT_CLUSTER_SIZE",
@@ -24,4 +24,5 @@ __all__ = [
     "left_to_right",
     "plan_path",
     "register_method",
+    "warm_up",
 ]

@@ -14,7 +14,7 @@ from linesim.optimize.costs import _check_cost, _check_xy, cost_matrix, pair_cos
 from linesim.optimize.paths import _kernels as K
 from linesim.optimize.paths.methods import METHODS, PathProblem
 
-__all__ = ["PathResult", "plan_path"]
+__all__ = ["PathResult", "plan_path", "warm_up"]
 
 #: Clusters of at most this many free patches are ordered exactly (all permutations);
 #: larger ones by 3-exchange Local Search from the nearest-neighbour order.
@@ -136,7 +136,9 @@ def plan_path(
         Seeded generator; ``np.random.default_rng(config.seed)`` by default.
     time_budget
         Wall-clock budget [s] for the whole call (default ``config.time_budget``); when it
-        runs out the best path so far is returned with ``status == "time_budget"``.
+        runs out the best path so far is returned with ``status == "time_budget"``.  The
+        first call in a process loads the compiled kernels (about a second) before any
+        budget check; call :func:`warm_up` once per process where that matters.
     """
     t0 = time.perf_counter()
     config = PathConfig() if config is None else config
@@ -227,3 +229,13 @@ def _plan_clustered(pts, groups, s, e, method, cost, limits, free, config, rng, 
         else:
             out.extend(int(v) for v in seq[1:-1])
     return np.array(out, dtype=np.int64), status
+
+
+def warm_up() -> float:
+    """Load / compile every built-in method's kernels once; returns the time it took [s]."""
+    t0 = time.perf_counter()
+    xy = np.column_stack([np.linspace(0.0, 1.0, 8), np.tile([0.1, 0.4], 4)])
+    for method in ("l2r", "nn", "aco", "ls", "lsrh"):
+        for cost in ("time", "euclid"):
+            plan_path(xy, method, cost, clusters=[0, 1, 1, 2, 3, 3, 4, 5], time_budget=10.0)
+    return time.perf_counter() - t0
