@@ -5,6 +5,8 @@ import os
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from linesim.config import AntColonyConfig, LocalSearchConfig, PathConfig, RecedingHorizonConfig
@@ -275,3 +277,19 @@ def test_warm_up_runs_every_builtin_method():
     from linesim.optimize.paths import warm_up
 
     assert warm_up() >= 0.0
+
+_grid = st.sampled_from([0.0, 0.1, 0.25, 0.5, 1.0, 1.7])  # coarse: coincident nodes, ties
+_xy = st.lists(st.tuples(_grid, _grid), min_size=1, max_size=12)
+
+
+@settings(max_examples=60)
+@given(_xy, st.sampled_from(BUILTIN), st.sampled_from(["time", "euclid"]))
+def test_any_input_gives_a_valid_path_with_its_true_cost(pts, method, cost):
+    xy = np.array(pts, dtype=float)
+    res = plan_path(xy, method, cost, rng=np.random.default_rng(0))
+    assert sorted(res.order.tolist()) == list(range(len(xy)))
+    if len(xy) > 1:
+        s, e = _ends(xy)
+        assert res.order[0] == s and res.order[-1] == e
+    assert res.cost == pytest.approx(path_cost(cost_matrix(xy, cost), res.order), rel=1e-12,
+                                     abs=1e-15)
