@@ -190,6 +190,9 @@ def test_explicit_list_must_visit_zones_in_sequence():
         program_from_patches(3.0, 0.5, [(1.0, 0.2), (0.1, 0.2)])
     with pytest.raises(ValueError, match="shorter than 2 x_ho"):
         program_from_patches(0.5, 0.5, [])
+    with pytest.raises(ValueError, match=r"patch 0 at \(3.100, 0.200\) m lies outside the panel "
+                                         r"\[0, 3.0\] x \[0, 0.5\] m"):
+        program_from_patches(3.0, 0.5, [(3.1, 0.2)])
 
 
 def test_coordinate_transform_is_equation_2_4():

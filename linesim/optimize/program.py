@@ -238,6 +238,12 @@ def program_from_patches(
     ids = list(defect_ids) if defect_ids is not None else [None] * len(pts)
     if len(ids) != len(pts):
         raise ValueError(f"defect_ids must have one entry per patch ({len(pts)}), got {len(ids)}")
+    outside = np.flatnonzero((pts[:, 0] < 0) | (pts[:, 0] > length) | (pts[:, 1] < 0)
+                             | (pts[:, 1] > width))
+    if outside.size:
+        i = int(outside[0])
+        raise ValueError(f"panel {panel_id!r}: patch {i} at ({pts[i, 0]:.3f}, {pts[i, 1]:.3f}) m "
+                         f"lies outside the panel [0, {length}] x [0, {width}] m")
     robot = panel_to_robot(pts, width)
     zones: list[list] = [[], [], []]
     last = 0
