@@ -83,8 +83,10 @@ def methods(n: int):
         ("lsrh+3kicks", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(restarts=3)), None),
     ]
     if not big:
-        out.insert(3, ("aco M=200,rho=.01", "aco",
-                       PathConfig(aco=AntColonyConfig(ants=200, rho=0.01)), None))
+        out.insert(
+            3,
+            ("aco M=200,rho=.01", "aco", PathConfig(aco=AntColonyConfig(ants=200, rho=0.01)), None),
+        )
     return out
 
 
@@ -96,8 +98,10 @@ def main() -> None:
     for _, m, cfg, _ in methods(30):
         for cost in ("time", "euclid"):
             plan_path(warm, m, cost, config=cfg)
-    print(f"{'instance':<10} {'cost':<6} {'method':<18} {'J/LKH':>7} {'J/l2r':>7} "
-          f"{'time ms':>9} {'LKH ms':>8}  J (mean)")
+    print(
+        f"{'instance':<10} {'cost':<6} {'method':<18} {'J/LKH':>7} {'J/l2r':>7} "
+        f"{'time ms':>9} {'LKH ms':>8}  J (mean)"
+    )
     for name, xys in instances(args.quick):
         n = len(xys[0])
         for cost in ("euclid", "time"):
@@ -107,28 +111,35 @@ def main() -> None:
                 C = cost_matrix(xy, cost)
                 base = plan_path(xy, "l2r", cost)
                 l2r.append(base.cost)
-                p, dt = lkh_open_path(C, int(base.order[0]), int(base.order[-1]), base.cost,
-                                      runs=1 if n > 200 else 5)
+                p, dt = lkh_open_path(
+                    C, int(base.order[0]), int(base.order[-1]), base.cost, runs=1 if n > 200 else 5
+                )
                 oracle.append(path_cost(C, p))
                 otimes.append(dt)
             for label, m, cfg, budget in methods(n):
                 r_or, r_l2r, times, js = [], [], [], []
                 for xy, jo, jl in zip(xys, oracle, l2r, strict=True):
-                    res = plan_path(xy, m, cost, config=cfg, time_budget=budget,
-                                    rng=np.random.default_rng(0))
+                    res = plan_path(
+                        xy, m, cost, config=cfg, time_budget=budget, rng=np.random.default_rng(0)
+                    )
                     r_or.append(res.cost / jo)
                     r_l2r.append(res.cost / jl)
                     times.append(res.computing_time)
                     js.append(res.cost)
                 unit = "s" if cost == "time" else "m"
                 flag = " (budget)" if budget else ""
-                print(f"{name:<10} {cost:<6} {label:<18} {np.mean(r_or):7.4f} "
-                      f"{np.mean(r_l2r):7.4f} {1e3 * statistics.median(times):9.2f} "
-                      f"{1e3 * statistics.median(otimes):8.1f}  {np.mean(js):.3f} {unit}{flag}",
-                      flush=True)
-            print(f"{name:<10} {cost:<6} {'LKH (oracle)':<18} {1.0:7.4f} "
-                  f"{np.mean(np.array(oracle) / np.array(l2r)):7.4f} "
-                  f"{1e3 * statistics.median(otimes):9.2f}", flush=True)
+                print(
+                    f"{name:<10} {cost:<6} {label:<18} {np.mean(r_or):7.4f} "
+                    f"{np.mean(r_l2r):7.4f} {1e3 * statistics.median(times):9.2f} "
+                    f"{1e3 * statistics.median(otimes):8.1f}  {np.mean(js):.3f} {unit}{flag}",
+                    flush=True,
+                )
+            print(
+                f"{name:<10} {cost:<6} {'LKH (oracle)':<18} {1.0:7.4f} "
+                f"{np.mean(np.array(oracle) / np.array(l2r)):7.4f} "
+                f"{1e3 * statistics.median(otimes):9.2f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -32,8 +32,9 @@ def _reference(xy, limits):
 @given(points)
 def test_time_matrix_equals_elementwise_max_of_axis_times(xy):
     limits = RobotLimits()
-    np.testing.assert_allclose(cost_matrix(xy, "time", limits), _reference(xy, limits),
-                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        cost_matrix(xy, "time", limits), _reference(xy, limits), rtol=1e-12, atol=1e-15
+    )
 
 
 @given(points)
@@ -78,7 +79,8 @@ def test_kernel_arc_cost_matches_matrix():
         for i in range(len(xy)):
             for j in range(len(xy)):
                 assert arc_cost(xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1], False, code, lim) == (
-                    pytest.approx(c[i, j], rel=1e-12, abs=1e-15))
+                    pytest.approx(c[i, j], rel=1e-12, abs=1e-15)
+                )
 
 
 def test_pair_costs_and_path_cost_agree_with_matrix():
@@ -91,8 +93,9 @@ def test_pair_costs_and_path_cost_agree_with_matrix():
 
 
 def test_bad_inputs_name_the_quantity():
-    with pytest.raises(ValueError,
-                       match=r"cost must be one of \['euclid', 'time'\], got 'manhattan'"):
+    with pytest.raises(
+        ValueError, match=r"cost must be one of \['euclid', 'time'\], got 'manhattan'"
+    ):
         cost_matrix([[0, 0], [1, 1]], "manhattan")
     with pytest.raises(ValueError, match=r"xy must be an \(n, 2\) array .* got shape \(3,\)"):
         cost_matrix([0, 1, 2])

@@ -114,8 +114,12 @@ def _three_optimal(C, p):
             return False
         for k in range(j + 1, m - 1):
             A, B, Cs, D = p[: i + 1], p[i + 1 : j + 1], p[j + 1 : k + 1], p[k + 1 :]
-            for q in (A + Cs + B + D, A + Cs + B[::-1] + D, A + Cs[::-1] + B + D,
-                      A + B[::-1] + Cs[::-1] + D):
+            for q in (
+                A + Cs + B + D,
+                A + Cs + B[::-1] + D,
+                A + Cs[::-1] + B + D,
+                A + B[::-1] + Cs[::-1] + D,
+            ):
                 if path_cost(C, q) < j0 * (1 - 1e-9):
                     return False
     return True
@@ -202,14 +206,18 @@ def test_clusters_are_visited_consecutively_and_cost_is_of_the_full_path():
         k = int(rng.integers(3, 12))
         centres = np.column_stack([rng.uniform(0, 2, k), rng.uniform(0.05, 0.45, k)])
         sizes = rng.integers(1, 10, k)  # up to 9 patches: exact and LS expansion
-        xy = np.vstack([c + rng.normal(0, 0.01, (s, 2)) for c, s in zip(centres, sizes)])
+        xy = np.vstack(
+            [c + rng.normal(0, 0.01, (s, 2)) for c, s in zip(centres, sizes, strict=True)]
+        )
         labels = np.repeat(np.arange(k), sizes)
         for method in BUILTIN:
             res = plan_path(xy, method, clusters=labels, rng=np.random.default_rng(0))
             s, e = _ends(xy)
             o = res.order
             assert sorted(o.tolist()) == list(range(len(xy))) and o[0] == s and o[-1] == e
-            runs = [labels[o[0]]] + [labels[b] for a, b in zip(o, o[1:]) if labels[a] != labels[b]]
+            runs = [labels[o[0]]] + [
+                labels[b] for a, b in zip(o[:-1], o[1:], strict=True) if labels[a] != labels[b]
+            ]
             split = {labels[s]} if labels[s] == labels[e] else set()
             assert len(runs) - len(set(runs)) <= len(split) * sizes.max()
             if not split:
@@ -247,8 +255,9 @@ def test_bad_arguments_name_the_quantity():
     xy = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
     with pytest.raises(ValueError, match=r"path method must be one of .* got 'tabu'"):
         plan_path(xy, "tabu")
-    with pytest.raises(ValueError, match="time_budget must be a positive number of seconds, "
-                                         "got -1"):
+    with pytest.raises(
+        ValueError, match="time_budget must be a positive number of seconds, got -1"
+    ):
         plan_path(xy, time_budget=-1)
     with pytest.raises(ValueError, match="start and end node must differ for n=3 nodes, got 1"):
         plan_path(xy, start=1, end=1)
@@ -268,8 +277,14 @@ def test_config_checks_its_ranges():
     with pytest.raises(ValidationError, match="cost"):
         PathConfig(cost="manhattan")
     d = AntColonyConfig()
-    assert (d.alpha, d.beta, d.rho, d.ants, d.iterations, d.elitist_weight) == (1, 5, 0.2, None,
-                                                                                70, 1.0)
+    assert (d.alpha, d.beta, d.rho, d.ants, d.iterations, d.elitist_weight) == (
+        1,
+        5,
+        0.2,
+        None,
+        70,
+        1.0,
+    )
     assert (RecedingHorizonConfig().h_o, RecedingHorizonConfig().h_i) == (20, 4)
 
 
@@ -277,6 +292,7 @@ def test_warm_up_runs_every_builtin_method():
     from linesim.optimize.paths import warm_up
 
     assert warm_up() >= 0.0
+
 
 _grid = st.sampled_from([0.0, 0.1, 0.25, 0.5, 1.0, 1.7])  # coarse: coincident nodes, ties
 _xy = st.lists(st.tuples(_grid, _grid), min_size=1, max_size=12)
@@ -291,5 +307,6 @@ def test_any_input_gives_a_valid_path_with_its_true_cost(pts, method, cost):
     if len(xy) > 1:
         s, e = _ends(xy)
         assert res.order[0] == s and res.order[-1] == e
-    assert res.cost == pytest.approx(path_cost(cost_matrix(xy, cost), res.order), rel=1e-12,
-                                     abs=1e-15)
+    assert res.cost == pytest.approx(
+        path_cost(cost_matrix(xy, cost), res.order), rel=1e-12, abs=1e-15
+    )

@@ -54,8 +54,9 @@ def random_panel(rng, length=None, n=None, big=False):
         x, y = rng.uniform(0.02, length - 0.1), rng.uniform(0.05, 0.45)
         w = rng.choice([0.01, 0.08]) if not big else 0.01
         defects.append(Defect(f"d{i}", shapely.box(x, y - 0.005, x + w, y + 0.005)))
-    return Panel("p", length, width, 0.027, 10.0, rectangle_outline(length, width),
-                 top=tuple(defects))
+    return Panel(
+        "p", length, width, 0.027, 10.0, rectangle_outline(length, width), top=tuple(defects)
+    )
 
 
 def build(panel, config=None, **kw):
@@ -81,8 +82,9 @@ def check_program(prog, config, placements):
             assert zone_of(mv.target[0], prog.length, config.x_ho) == phase
         if k:
             x_only = mv.kind in ("handover1", "handover2")
-            ref = pair_costs([m[k - 1].target], [mv.target], "time", config.limits,
-                             y_free=[x_only])[0]
+            ref = pair_costs(
+                [m[k - 1].target], [mv.target], "time", config.limits, y_free=[x_only]
+            )[0]
             assert mv.duration == pytest.approx(ref, rel=1e-12)
     got = sorted((mv.defect_id, mv.patch) for mv in m if mv.kind == "patch")
     assert got == sorted((d, k) for d, c in placements.items() for k in range(len(c)))
@@ -99,8 +101,10 @@ def test_programs_respect_zones_fixed_ends_and_durations():
     for _ in range(CASES):
         panel = random_panel(rng)
         prog = build(panel, config, rng=np.random.default_rng(1))
-        placements = {d.id: fake_placer(d.polygon, panel.outline, config=config.placement).centers
-                      for d in panel.top}
+        placements = {
+            d.id: fake_placer(d.polygon, panel.outline, config=config.placement).centers
+            for d in panel.top
+        }
         check_program(prog, config, placements)
         assert prog.duration == pytest.approx(sum(mv.duration for mv in prog.moves))
 
@@ -122,8 +126,11 @@ def test_zone_paths_are_optimal_for_few_patches():
         panel = random_panel(rng, length=2.0, n=int(rng.integers(1, 8)), big=True)
         prog = build(panel, config)
         m = prog.moves
-        for a, b in (("feed_in", "handover1"), ("handover1", "handover2"),
-                     ("handover2", "move_out")):
+        for a, b in (
+            ("feed_in", "handover1"),
+            ("handover1", "handover2"),
+            ("handover2", "move_out"),
+        ):
             ia = [mv.kind for mv in m].index(a)
             ib = [mv.kind for mv in m].index(b)
             pts = [mv.target for mv in m[ia + 1 : ib]]
@@ -159,8 +166,15 @@ def test_rejected_programs_say_why():
     assert "L=0.600 m is shorter than 2 x_ho=0.750 m" in short.reason
     panel = random_panel(rng, n=3)
     big = Defect("huge", shapely.box(0.5, 0.1, 0.6, 0.4))
-    panel = Panel(panel.id, panel.length, panel.width, panel.thickness, panel.mass,
-                  panel.outline, top=(*panel.top, big))
+    panel = Panel(
+        panel.id,
+        panel.length,
+        panel.width,
+        panel.thickness,
+        panel.mass,
+        panel.outline,
+        top=(*panel.top, big),
+    )
     prog = build(panel)
     assert not prog.accepted and prog.reason == "defect 'huge': defect too big to patch"
 
@@ -168,8 +182,11 @@ def test_rejected_programs_say_why():
 def test_figure_5_3_scenario_from_explicit_patch_lists():
     # Figure 5.3: panels of 1 m, 3 m, 2.5 m; handover positions at 0.20 and L - 0.20.
     config = ProgramConfig(x_ho=0.2)
-    zones = {1.0: [], 3.0: ["table1", "coupled", "coupled", "table2"],
-             2.5: ["table1", "coupled", "coupled", "coupled"]}
+    zones = {
+        1.0: [],
+        3.0: ["table1", "coupled", "coupled", "table2"],
+        2.5: ["table1", "coupled", "coupled", "coupled"],
+    }
     xs = {1.0: [], 3.0: [0.10, 0.80, 0.50, 2.95], 2.5: [0.15, 1.50, 1.00, 1.80]}
     for length in (1.0, 3.0, 2.5):
         prog = program_from_patches(length, 0.5, [(x, 0.25) for x in xs[length]], config)
@@ -185,13 +202,19 @@ def test_figure_5_3_scenario_from_explicit_patch_lists():
 
 
 def test_explicit_list_must_visit_zones_in_sequence():
-    with pytest.raises(ValueError, match=r"patch 1 at x=0.100 m belongs to zone 'table1', after "
-                                         r"a patch of zone 'coupled'"):
+    with pytest.raises(
+        ValueError,
+        match=r"patch 1 at x=0.100 m belongs to zone 'table1', after "
+        r"a patch of zone 'coupled'",
+    ):
         program_from_patches(3.0, 0.5, [(1.0, 0.2), (0.1, 0.2)])
     with pytest.raises(ValueError, match="shorter than 2 x_ho"):
         program_from_patches(0.5, 0.5, [])
-    with pytest.raises(ValueError, match=r"patch 0 at \(3.100, 0.200\) m lies outside the panel "
-                                         r"\[0, 3.0\] x \[0, 0.5\] m"):
+    with pytest.raises(
+        ValueError,
+        match=r"patch 0 at \(3.100, 0.200\) m lies outside the panel "
+        r"\[0, 3.0\] x \[0, 0.5\] m",
+    ):
         program_from_patches(3.0, 0.5, [(3.1, 0.2)])
 
 
@@ -225,14 +248,19 @@ def test_build_program_with_the_real_sanity_check_and_placement():
     for _ in range(max(CASES // 4, 3)):
         length = float(rng.choice([1.015, 2.015, 3.015]))
         defects = tuple(
-            Defect(f"d{i}", shapely.Point(rng.uniform(0.05, length - 0.05),
-                                          rng.uniform(0.05, 0.45)).buffer(0.006, 8))
+            Defect(
+                f"d{i}",
+                shapely.Point(rng.uniform(0.05, length - 0.05), rng.uniform(0.05, 0.45)).buffer(
+                    0.006, 8
+                ),
+            )
             for i in range(int(rng.integers(1, 12)))
         )
-        panel = Panel("p", length, 0.5, 0.024, 10.0, rectangle_outline(length, 0.5),
-                      top=defects)
+        panel = Panel("p", length, 0.5, 0.024, 10.0, rectangle_outline(length, 0.5), top=defects)
         prog = build_program(panel, "top", config)
         kept = sanity_check(list(defects))
-        placements = {d.id: place_patches(d.polygon, panel.outline,
-                                          config=config.placement).centers for d in kept}
+        placements = {
+            d.id: place_patches(d.polygon, panel.outline, config=config.placement).centers
+            for d in kept
+        }
         check_program(prog, config, placements)

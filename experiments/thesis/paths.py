@@ -8,6 +8,7 @@ from pathlib import Path
 from linesim.figures import generate
 
 if __name__ == "__main__":
-    for p in generate(Path(__file__).parent, ["fig3_5", "fig3_7", "fig3_9", "fig3_8"],
-                      progress=True):
+    for p in generate(
+        Path(__file__).parent, ["fig3_5", "fig3_7", "fig3_9", "fig3_8"], progress=True
+    ):
         print(p)

@@ -55,26 +55,41 @@ def fig3_5(out: Path) -> list[Path]:
             p = p0.copy()
             K.local_search(C, p, 32, np.array([1], np.uint64), np.inf)
             refined.append(p)
-        if (np.array_equal(refined[0], refined[1]) and not np.array_equal(l2r, refined[0])
-                and not np.array_equal(nn, refined[0]) and not np.array_equal(l2r, nn)):
+        if (
+            np.array_equal(refined[0], refined[1])
+            and not np.array_equal(l2r, refined[0])
+            and not np.array_equal(nn, refined[0])
+            and not np.array_equal(l2r, nn)
+        ):
             break
     best = refined[0]
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
-    for ax, (start, name, col) in zip(axes, ((l2r, "from-left-to-right", "tab:blue"),
-                                             (nn, "nearest-neighbour", "tab:green")),
-                                      strict=True):
+    for ax, (start, name, col) in zip(
+        axes,
+        ((l2r, "from-left-to-right", "tab:blue"), (nn, "nearest-neighbour", "tab:green")),
+        strict=True,
+    ):
         _panel(ax, 1.0, 0.5)
-        ax.plot(*xy[start].T, "--", color=col, lw=2,
-                label=f"{name}: J = {path_cost(C, start):.3f} m")
-        ax.plot(*xy[best].T, "-", color="tab:red", lw=1.3,
-                label=f"after 3-exchanges: J = {path_cost(C, best):.3f} m")
+        ax.plot(
+            *xy[start].T, "--", color=col, lw=2, label=f"{name}: J = {path_cost(C, start):.3f} m"
+        )
+        ax.plot(
+            *xy[best].T,
+            "-",
+            color="tab:red",
+            lw=1.3,
+            label=f"after 3-exchanges: J = {path_cost(C, best):.3f} m",
+        )
         ax.plot(*xy.T, "ko", ms=5)
         for rank, v in enumerate(plan_path(xy, "l2r", "euclid").order, 1):
             ax.annotate(f"$x_{rank}$", xy[v], textcoords="offset points", xytext=(4, 4))
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=8)
         ax.set_title(f"start solution: {name}", fontsize=10)
-    fig.suptitle("Figure 3.5: both start solutions refined by Local Search to the same path "
-                 "(nodes numbered left to right; Euclidean)", fontsize=10)
+    fig.suptitle(
+        "Figure 3.5: both start solutions refined by Local Search to the same path "
+        "(nodes numbered left to right; Euclidean)",
+        fontsize=10,
+    )
     fig.tight_layout()
     path = out / "fig3_5_local_search.png"
     fig.savefig(path, dpi=DPI, bbox_inches="tight")
@@ -106,8 +121,9 @@ def fig3_7(out: Path) -> list[Path]:
     length, width, xy, labels = _example_a()
     thesis = {"l2r": "4.6 m", "aco": "3.7 m in 5 ms", "lsrh": "3.5 m in 1 ms"}
     fig, axes = plt.subplots(3, 1, figsize=(9, 8.5))
-    for ax, (m, col) in zip(axes, (("l2r", "tab:blue"), ("aco", "tab:orange"),
-                                   ("lsrh", "tab:red")), strict=True):
+    for ax, (m, col) in zip(
+        axes, (("l2r", "tab:blue"), ("aco", "tab:orange"), ("lsrh", "tab:red")), strict=True
+    ):
         res, t = _timed(xy, m, "euclid", clusters=labels)
         _panel(ax, length, width)
         ax.plot(*xy[res.order].T, "-", color=col, lw=1.3)
@@ -116,10 +132,15 @@ def fig3_7(out: Path) -> list[Path]:
             if len(members) > 1:
                 ax.plot(*np.vstack([members, members[:1]]).T, "k-", lw=2.5)
         ax.plot(*xy.T, "ko", ms=3)
-        ax.set_title(f"{m}: J = {res.cost:.2f} m in {1e3 * t:.2f} ms (measured)   |   "
-                     f"thesis: {thesis[m]}", fontsize=9)
-    fig.suptitle("Figure 3.7: 24 small + 3 big defects (3 patches each, clustered; black), "
-                 "Euclidean costs; synthetic instance", fontsize=10)
+        ax.set_title(
+            f"{m}: J = {res.cost:.2f} m in {1e3 * t:.2f} ms (measured)   |   thesis: {thesis[m]}",
+            fontsize=9,
+        )
+    fig.suptitle(
+        "Figure 3.7: 24 small + 3 big defects (3 patches each, clustered; black), "
+        "Euclidean costs; synthetic instance",
+        fontsize=10,
+    )
     fig.tight_layout()
     path = out / "fig3_7_strategies.png"
     fig.savefig(path, dpi=DPI, bbox_inches="tight")
@@ -138,21 +159,30 @@ def fig3_8(out: Path) -> list[Path]:
     l2r, t_l2r = _timed(xy, "l2r", "euclid")
     lsrh, t_lsrh = _timed(xy, "lsrh", "euclid")
     cfg = PathConfig(ls=PathConfig().ls.model_copy(update={"starts": ("l2r",)}))
-    ls = plan_path(xy, "ls", "euclid", config=cfg, time_budget=FIG3_8_LS_BUDGET,
-                   rng=np.random.default_rng(0))
+    ls = plan_path(
+        xy, "ls", "euclid", config=cfg, time_budget=FIG3_8_LS_BUDGET, rng=np.random.default_rng(0)
+    )
     fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
     rows = (
-        (ls, ls.computing_time, "tab:green",
-         f"LS (from l2r, stopped by {ls.status.replace('_', ' ')}): J = {ls.cost:.1f} m "
-         f"in {ls.computing_time:.1f} s   |   thesis: 149.9 m in 105.1 s (I = 4n)"),
-        (lsrh, t_lsrh, "tab:red",
-         f"LSRH: J = {lsrh.cost:.1f} m in {1e3 * t_lsrh:.1f} ms   |   thesis: 128.0 m in "
-         f"50 ms"),
+        (
+            ls,
+            ls.computing_time,
+            "tab:green",
+            f"LS (from l2r, stopped by {ls.status.replace('_', ' ')}): J = {ls.cost:.1f} m "
+            f"in {ls.computing_time:.1f} s   |   thesis: 149.9 m in 105.1 s (I = 4n)",
+        ),
+        (
+            lsrh,
+            t_lsrh,
+            "tab:red",
+            f"LSRH: J = {lsrh.cost:.1f} m in {1e3 * t_lsrh:.1f} ms   |   thesis: 128.0 m in 50 ms",
+        ),
     )
     for ax, (res, _, col, title) in zip(axes, rows, strict=True):
         o = res.order
         seg = (xy[o[:-1], 0] >= 19.9) & (xy[o[:-1], 0] <= 22.1) | (
-            (xy[o[1:], 0] >= 19.9) & (xy[o[1:], 0] <= 22.1))
+            (xy[o[1:], 0] >= 19.9) & (xy[o[1:], 0] <= 22.1)
+        )
         for k in np.flatnonzero(seg):
             ax.plot(xy[o[k : k + 2], 0], xy[o[k : k + 2], 1], "-", color=col, lw=1.0)
         ax.plot(*xy.T, "ko", ms=2.5)
@@ -161,9 +191,11 @@ def fig3_8(out: Path) -> list[Path]:
         ax.set_ylabel("y [m]")
         ax.set_title(title, fontsize=9)
     axes[-1].set_xlabel("x [m]")
-    fig.suptitle(f"Figure 3.8: 50 m x 0.5 m, n = 1000 uniform nodes (seeded), section 20-22 m; "
-                 f"l2r J = {l2r.cost:.1f} m in {1e3 * t_l2r:.2f} ms (thesis 185.1 m, 12 ms)",
-                 fontsize=9)
+    fig.suptitle(
+        f"Figure 3.8: 50 m x 0.5 m, n = 1000 uniform nodes (seeded), section 20-22 m; "
+        f"l2r J = {l2r.cost:.1f} m in {1e3 * t_l2r:.2f} ms (thesis 185.1 m, 12 ms)",
+        fontsize=9,
+    )
     fig.tight_layout()
     path = out / "fig3_8_receding_horizon.png"
     fig.savefig(path, dpi=DPI, bbox_inches="tight")
@@ -198,8 +230,10 @@ def fig3_9(out: Path) -> list[Path]:
     length, width, groups = _typical_2m_panel()
     config = ProgramConfig()
     program_from_placements(length, width, [(d, c) for d, c, _ in groups], config)  # warm-up
-    progs = [program_from_placements(length, width, [(d, c) for d, c, _ in groups], config)
-             for _ in range(5)]
+    progs = [
+        program_from_placements(length, width, [(d, c) for d, c, _ in groups], config)
+        for _ in range(5)
+    ]
     prog = progs[0]
     t = statistics.median(p.planning_time for p in progs)
     fig, ax = plt.subplots(figsize=(11, 4.2))
@@ -210,19 +244,35 @@ def fig3_9(out: Path) -> list[Path]:
     pxy = np.array([m.panel_xy for m in prog.moves])
     for k in range(1, len(prog.moves)):
         m = prog.moves[k]
-        ax.plot(pxy[k - 1 : k + 1, 0], pxy[k - 1 : k + 1, 1], "-", color=colours[m.tables],
-                lw=1.4, label=m.tables)
+        ax.plot(
+            pxy[k - 1 : k + 1, 0],
+            pxy[k - 1 : k + 1, 1],
+            "-",
+            color=colours[m.tables],
+            lw=1.4,
+            label=m.tables,
+        )
     for m in prog.moves:
         if m.kind == "patch":
             ax.add_patch(Circle(m.panel_xy, R, fill=False, color="k", lw=0.8))
         else:
             ax.plot(*m.panel_xy, "kx", ms=9, mew=2)
-            ax.annotate(m.kind.replace("_", "-"), m.panel_xy, textcoords="offset points",
-                        xytext=(4, 6), fontsize=8)
+            ax.annotate(
+                m.kind.replace("_", "-"),
+                m.panel_xy,
+                textcoords="offset points",
+                xytext=(4, 6),
+                fontsize=8,
+            )
     h, lab = ax.get_legend_handles_labels()
     uniq = dict(zip(lab, h, strict=True))
-    ax.legend(uniq.values(), [f"moved by {k}" for k in uniq], fontsize=8, loc="upper left",
-              bbox_to_anchor=(1.0, 1.0))
+    ax.legend(
+        uniq.values(),
+        [f"moved by {k}" for k in uniq],
+        fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+    )
     ax.set_xlim(-0.1, length + 0.3)
     ho = [m.panel_xy[0] for m in prog.moves if m.kind.startswith("handover")]
     ax.set_title(
@@ -230,7 +280,9 @@ def fig3_9(out: Path) -> list[Path]:
         f"placement); handovers at x = {ho[0]:.3f} m and {ho[1]:.3f} m (thesis 0.375, "
         f"1.642)\nLSRH on travel times: predicted positioning time {prog.duration:.2f} s, "
         f"planned in {1e3 * t:.2f} ms (panel coordinates; feed-in and move-out are table "
-        "positions)", fontsize=9)
+        "positions)",
+        fontsize=9,
+    )
     fig.tight_layout()
     path = out / "fig3_9_program.png"
     fig.savefig(path, dpi=DPI, bbox_inches="tight")

@@ -36,8 +36,9 @@ COSTS: dict[str, int] = {"time": 0, "euclid": 1}
 def _check_xy(xy: ArrayLike, name: str = "xy") -> NDArray[np.float64]:
     a = np.asarray(xy, dtype=np.float64)
     if a.ndim != 2 or a.shape[1] != 2:
-        raise ValueError(f"{name} must be an (n, 2) array of node coordinates [m], got shape "
-                         f"{a.shape}")
+        raise ValueError(
+            f"{name} must be an (n, 2) array of node coordinates [m], got shape {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {a[~np.isfinite(a).all(axis=1)][:3]}")
     return a

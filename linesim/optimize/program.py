@@ -160,16 +160,19 @@ class Program:
 
 
 def _rejected(panel_id, side, length, width, reason, config) -> Program:
-    return Program(panel_id, side, float(length), float(width), False, reason,
-                   method=config.path.method)
+    return Program(
+        panel_id, side, float(length), float(width), False, reason, method=config.path.method
+    )
 
 
 def _check_panel(length: float, width: float, config: ProgramConfig) -> str | None:
     if not (np.isfinite(length) and length > 0 and np.isfinite(width) and width > 0):
         return f"panel length and width must be positive, got L={length!r} m, W={width!r} m"
     if length < 2.0 * config.x_ho:
-        return (f"panel length L={length:.3f} m is shorter than 2 x_ho={2 * config.x_ho:.3f} m, "
-                "so Handover Position 2 would precede Handover Position 1 (5.1)")
+        return (
+            f"panel length L={length:.3f} m is shorter than 2 x_ho={2 * config.x_ho:.3f} m, "
+            "so Handover Position 2 would precede Handover Position 1 (5.1)"
+        )
     return None
 
 
@@ -187,13 +190,15 @@ class _Assembler:
     def add(self, kind, tables, target, *, x_only=False, defect_id=None, patch=None):
         target = (float(target[0]), float(target[1]))
         if self.moves:
-            dur = float(pair_costs([self.last], [target], "time", self.config.limits,
-                                   y_free=[x_only])[0])
+            dur = float(
+                pair_costs([self.last], [target], "time", self.config.limits, y_free=[x_only])[0]
+            )
         else:
             dur = 0.0  # the feed-in position is where the program starts
         pxy = robot_to_panel(target, self.width)
-        self.moves.append(Move(kind, tables, target, (float(pxy[0]), float(pxy[1])), dur,
-                               defect_id, patch))
+        self.moves.append(
+            Move(kind, tables, target, (float(pxy[0]), float(pxy[1])), dur, defect_id, patch)
+        )
 
 
 def _assemble(panel_id, side, length, width, zones, config, method, t0, meta) -> Program:
@@ -210,8 +215,18 @@ def _assemble(panel_id, side, length, width, zones, config, method, t0, meta) ->
             asm.add("handover2", "coupled", (length - c.x_ho, asm.last[1]), x_only=True)
         else:
             asm.add("move_out", "table2", (length + c.x_lb21, c.y_cnv2))
-    return Program(panel_id, side, float(length), float(width), True, None, tuple(asm.moves),
-                   method, time.perf_counter() - t0, meta=meta)
+    return Program(
+        panel_id,
+        side,
+        float(length),
+        float(width),
+        True,
+        None,
+        tuple(asm.moves),
+        method,
+        time.perf_counter() - t0,
+        meta=meta,
+    )
 
 
 def program_from_patches(
@@ -238,12 +253,15 @@ def program_from_patches(
     ids = list(defect_ids) if defect_ids is not None else [None] * len(pts)
     if len(ids) != len(pts):
         raise ValueError(f"defect_ids must have one entry per patch ({len(pts)}), got {len(ids)}")
-    outside = np.flatnonzero((pts[:, 0] < 0) | (pts[:, 0] > length) | (pts[:, 1] < 0)
-                             | (pts[:, 1] > width))
+    outside = np.flatnonzero(
+        (pts[:, 0] < 0) | (pts[:, 0] > length) | (pts[:, 1] < 0) | (pts[:, 1] > width)
+    )
     if outside.size:
         i = int(outside[0])
-        raise ValueError(f"panel {panel_id!r}: patch {i} at ({pts[i, 0]:.3f}, {pts[i, 1]:.3f}) m "
-                         f"lies outside the panel [0, {length}] x [0, {width}] m")
+        raise ValueError(
+            f"panel {panel_id!r}: patch {i} at ({pts[i, 0]:.3f}, {pts[i, 1]:.3f}) m "
+            f"lies outside the panel [0, {length}] x [0, {width}] m"
+        )
     robot = panel_to_robot(pts, width)
     zones: list[list] = [[], [], []]
     last = 0
@@ -270,9 +288,19 @@ def _plan_zone(start_xy, end_xy, end_y_free, patches, clusters, config, rng, bud
     labels = np.concatenate([[-1], clusters, [-2]])
     free = np.zeros(n, dtype=bool)
     free[-1] = end_y_free
-    res = plan_path(xy, config.path.method, config.path.cost, limits=config.limits,
-                    config=config.path, clusters=labels, start=0, end=n - 1, y_free=free,
-                    rng=rng, time_budget=budget)
+    res = plan_path(
+        xy,
+        config.path.method,
+        config.path.cost,
+        limits=config.limits,
+        config=config.path,
+        clusters=labels,
+        start=0,
+        end=n - 1,
+        y_free=free,
+        rng=rng,
+        time_budget=budget,
+    )
     return [patches[i - 1] for i in res.order[1:-1]]
 
 
@@ -301,8 +329,8 @@ def build_program(
     if placer is None or sanity is None:
         from linesim import optimize as _opt
 
-        placer = getattr(_opt, "place_patches") if placer is None else placer
-        sanity = getattr(_opt, "sanity_check") if sanity is None else sanity
+        placer = _opt.place_patches if placer is None else placer
+        sanity = _opt.sanity_check if sanity is None else sanity
     defects = panel.side(side)
     L, W = float(panel.length), float(panel.width)
     reason = _check_panel(L, W, config)
@@ -316,8 +344,9 @@ def build_program(
             why = pl.reason or "no feasible patch placement"
             return _rejected(panel.id, side, L, W, f"defect {d.id!r}: {why}", config)
         groups.append((d.id, pl.centers))
-    return program_from_placements(L, W, groups, config, panel_id=panel.id, side=side,
-                                   rng=rng, _t0=t0)
+    return program_from_placements(
+        L, W, groups, config, panel_id=panel.id, side=side, rng=rng, _t0=t0
+    )
 
 
 def program_from_placements(
@@ -361,14 +390,18 @@ def program_from_placements(
     c = config
     ordered: list[list] = []
     start = np.array([c.x_fi, c.y_cnv1])
-    ends = [(np.array([c.x_ho, 0.0]), True), (np.array([L - c.x_ho, 0.0]), True),
-            (np.array([L + c.x_lb21, c.y_cnv2]), False)]
+    ends = [
+        (np.array([c.x_ho, 0.0]), True),
+        (np.array([L - c.x_ho, 0.0]), True),
+        (np.array([L + c.x_lb21, c.y_cnv2]), False),
+    ]
     for z in range(3):
         left = None
         if deadline is not None:
             left = max(deadline - time.perf_counter(), 1e-6) / (3 - z)
-        seq = _plan_zone(start, ends[z][0], ends[z][1], zones[z], np.array(zone_labels[z]),
-                         c, rng, left)
+        seq = _plan_zone(
+            start, ends[z][0], ends[z][1], zones[z], np.array(zone_labels[z]), c, rng, left
+        )
         ordered.append(seq)
         prev_y = seq[-1][0][1] if seq else start[1]
         start = np.array([ends[z][0][0], prev_y if ends[z][1] else ends[z][0][1]])

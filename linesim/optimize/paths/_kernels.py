@@ -280,8 +280,19 @@ def refine(C, p, max_iter: int, restarts: int, state, deadline: float):
 
 
 @njit(cache=True)
-def receding_horizon(xy, no_y, kind: int, lim, p, h_o: int, h_i: int, iters_per_node: int,
-                     restarts: int, state, deadline: float):
+def receding_horizon(
+    xy,
+    no_y,
+    kind: int,
+    lim,
+    p,
+    h_o: int,
+    h_i: int,
+    iters_per_node: int,
+    restarts: int,
+    state,
+    deadline: float,
+):
     """Local Search Receding Horizon (3.2.4, Algorithm 4) on the path ``p``, in place.
 
     ``p`` is the from-left-to-right path (the initial guess, Algorithm 4 line 5).  Windows
@@ -335,8 +346,20 @@ def _deposit(T, p, amount: float) -> None:
 
 
 @njit(cache=True)
-def ant_colony(C, starts, alpha: int, beta: int, rho: float, n_ants: int, n_iter: int,
-               eps: float, start_deposit: bool, state, deadline: float, best):
+def ant_colony(
+    C,
+    starts,
+    alpha: int,
+    beta: int,
+    rho: float,
+    n_ants: int,
+    n_iter: int,
+    eps: float,
+    start_deposit: bool,
+    state,
+    deadline: float,
+    best,
+):
     """Ant Colony Algorithm (3.2.3, Algorithm 3); the best path ends up in ``best``.
 
     ``starts`` holds the start solutions (l2r and nn, rows); the better one is the first

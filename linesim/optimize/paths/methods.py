@@ -120,8 +120,18 @@ def aco(problem: PathProblem, config: PathConfig, rng: np.random.Generator):
     starts = np.stack(_starts(problem, ("l2r", "nn")))
     best = starts[0].copy()
     status, _, _ = K.ant_colony(
-        problem.matrix, starts, c.alpha, c.beta, c.rho, c.ants or problem.n, c.iterations,
-        c.elitist_weight, c.start_deposit, problem.seed_state(rng), problem.deadline, best,
+        problem.matrix,
+        starts,
+        c.alpha,
+        c.beta,
+        c.rho,
+        c.ants or problem.n,
+        c.iterations,
+        c.elitist_weight,
+        c.start_deposit,
+        problem.seed_state(rng),
+        problem.deadline,
+        best,
     )
     return best, K.STATUS[status]
 
@@ -134,8 +144,9 @@ def ls(problem: PathProblem, config: PathConfig, rng: np.random.Generator):
     best, j_best, st_best = None, np.inf, "converged"
     limit = config.ls.iterations_per_node * problem.n
     for p in _starts(problem, config.ls.starts):
-        status, _ = K.refine(C, p, limit, config.ls.restarts, problem.seed_state(rng),
-                             problem.deadline)
+        status, _ = K.refine(
+            C, p, limit, config.ls.restarts, problem.seed_state(rng), problem.deadline
+        )
         j = K.path_cost_kernel(C, p)
         if j < j_best:
             best, j_best = p, j
@@ -157,8 +168,16 @@ def lsrh(problem: PathProblem, config: PathConfig, rng: np.random.Generator):
     h = config.lsrh
     p = left_to_right(problem)
     status, _ = K.receding_horizon(
-        problem.xy, problem.no_y, COSTS[problem.cost], limits_array(problem.limits), p,
-        h.h_o, h.h_i, config.ls.iterations_per_node, h.restarts, problem.seed_state(rng),
+        problem.xy,
+        problem.no_y,
+        COSTS[problem.cost],
+        limits_array(problem.limits),
+        p,
+        h.h_o,
+        h.h_i,
+        config.ls.iterations_per_node,
+        h.restarts,
+        problem.seed_state(rng),
         problem.deadline,
     )
     return p, K.STATUS[status]

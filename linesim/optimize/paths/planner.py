@@ -64,8 +64,9 @@ def _best_open_path(C: NDArray, rng: np.random.Generator) -> NDArray[np.int64]:
         return np.arange(m)
     if inner.size <= EXACT_CLUSTER_SIZE:
         perms = np.array(list(itertools.permutations(inner)), dtype=np.int64)
-        full = np.hstack([np.zeros((len(perms), 1), np.int64), perms,
-                          np.full((len(perms), 1), m - 1, np.int64)])
+        full = np.hstack(
+            [np.zeros((len(perms), 1), np.int64), perms, np.full((len(perms), 1), m - 1, np.int64)]
+        )
         costs = C[full[:, :-1], full[:, 1:]].sum(axis=1)
         return full[int(np.argmin(costs))]
     p = K.nearest_neighbour(C, 0, m - 1)
@@ -180,8 +181,9 @@ def plan_path(
         order, status = METHODS[method](problem, config, rng)
         order = np.asarray(order, dtype=np.int64)
     else:
-        order, status = _plan_clustered(pts, groups, s, e, method, cost, limits, free,
-                                        config, rng, deadline)
+        order, status = _plan_clustered(
+            pts, groups, s, e, method, cost, limits, free, config, rng, deadline
+        )
     j = _order_cost(pts, order, cost, limits, free)
     return PathResult(order, j, method, cost, time.perf_counter() - t0, status)
 
