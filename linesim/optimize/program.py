@@ -94,7 +94,8 @@ class Move:
     """One move: go to ``target`` (robot coordinates [m]) with ``tables`` in ``duration`` [s].
 
     ``panel_xy`` is the panel point under the drill at the target (2.4).  ``defect_id`` and
-    ``patch`` identify a patch move (defect and patch index within it).
+    ``patch`` identify a patch move: the defect and the patch's index within it (or, for
+    :func:`program_from_patches`, the index in the given list).
     """
 
     kind: MoveKind
