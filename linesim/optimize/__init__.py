@@ -10,11 +10,12 @@ from linesim.optimize.program import (
     build_program,
     panel_to_robot,
     program_from_patches,
+    program_from_placements,
 )
 from linesim.optimize.sanity import sanity_check
 
 __all__ = [
     "METHODS", "Move", "PathResult", "Placement", "Program", "build_program", "cost_matrix",
     "pair_costs", "panel_to_robot", "path_cost", "place_patches", "plan_path",
-    "program_from_patches", "register_method", "sanity_check",
+    "program_from_patches", "program_from_placements", "register_method", "sanity_check",
 ]
