@@ -18,7 +18,6 @@ from linesim.config._base import Model
 from linesim.config.motion import RobotLimits
 from linesim.config.panels import PanelGeneratorConfig
 from linesim.config.path import ProgramConfig
-from linesim.config.placement import PlacementConfig
 from linesim.config.robot import Fidelity, RobotConfig
 
 
@@ -133,11 +132,9 @@ class LineConfig(Model):
         return self
 
 
-class OptimizerConfig(Model):
-    """The per-side optimisation stack (3): placement and program (path) settings."""
-
-    placement: PlacementConfig = Field(default_factory=PlacementConfig)
-    program: ProgramConfig = Field(default_factory=ProgramConfig)
+#: The per-side optimisation stack (3): the program settings, which hold the placement
+#: (3.1) and path-planning (3.2) settings.
+OptimizerConfig = ProgramConfig
 
 
 class HorizonConfig(Model):
@@ -159,7 +156,7 @@ class PlantLayout(Model):
     scanner: ScannerConfig = Field(default_factory=ScannerConfig)
     repository: RepositoryConfig = Field(default_factory=RepositoryConfig)
     buffer: BufferConfig = Field(default_factory=BufferConfig)
-    optimizer: OptimizerConfig = Field(default_factory=OptimizerConfig)
+    optimizer: ProgramConfig = Field(default_factory=ProgramConfig)
     limits: RobotLimits = Field(default_factory=RobotLimits)
     lines: list[LineConfig] = Field(default_factory=lambda: [LineConfig()], min_length=1)
 
@@ -169,6 +166,17 @@ class PlantLayout(Model):
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"line names must be unique, repeated: {dup}")
+        for ln in self.lines:
+            robots = [ln.robot] + [s.robot for s in ln.stations
+                                   if isinstance(s, RobotStation) and s.robot is not None]
+            for r in robots:
+                o = self.optimizer
+                if (r.y_cnv1, r.y_cnv2, r.x_lb21) != (o.y_cnv1, o.y_cnv2, o.x_lb21):
+                    raise ValueError(
+                        f"line {ln.name!r}: robot y_cnv1/y_cnv2/x_lb21 = "
+                        f"{(r.y_cnv1, r.y_cnv2, r.x_lb21)} differ from the optimizer's "
+                        f"{(o.y_cnv1, o.y_cnv2, o.x_lb21)}; programs are computed once per "
+                        "panel, so all robots must share this geometry")
         if self.horizon.hours is None and self.horizon.panels is None:
             raise ValueError("horizon needs hours or panels")
         return self

@@ -19,7 +19,6 @@ from collections.abc import Callable, Iterable, Sequence
 from typing import Any, Protocol
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from functools import partial
 from pathlib import Path
 
 from linesim.config.plant import OptimizerConfig
@@ -51,14 +50,9 @@ class ComputedProgram:
 
 def compute_program(panel: Panel, side: str, optimizer: OptimizerConfig) -> ComputedProgram:
     """Run the optimisation stack for one side (sanity, placement, path, program)."""
-    placer = partial(place_patches, config=optimizer.placement)
-
-    def _place(polygon, outline, *, radius=None):
-        return placer(polygon, outline, radius=radius)
-
     t0 = time.perf_counter()
     try:
-        program = build_program(panel, side, optimizer.program, placer=_place,
+        program = build_program(panel, side, optimizer, placer=place_patches,
                                 sanity=sanity_check)
     except PanelDataError as exc:  # bad panel data: the side cannot be processed
         program = Program(panel.id, side, float(panel.length), float(panel.width), False,
