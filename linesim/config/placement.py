@@ -82,9 +82,16 @@ class PlacementConfig(Model):
     # 3.1.3: "the algorithm can be terminated any time".  None: no limit.
     time_budget: float | None = Field(None, gt=0, description="time budget per defect [s]")
     #: "reduce": how many of the best lattice poses are tried for dropping circles.
-    reduce_candidates: int = Field(24, ge=1, le=10000)
-    #: "reduce": objective evaluations of the continuous refinement per attempt.
-    refine_evaluations: int = Field(120, ge=0, le=100000)
+    reduce_candidates: int = Field(6, ge=1, le=10000)
+    #: "reduce": iterations of the continuous refinement (k-centre descent) per start, how
+    #: many starts (a lattice solution minus one of its least useful patches) per level, and
+    #: the spacing of the defect's sample points [m].
+    refine_iterations: int = Field(15, ge=0, le=100000)
+    refine_starts: int = Field(2, ge=0, le=1000)
+    refine_spacing: float = Field(0.001, gt=0, le=0.01)
+    #: "reduce": refine only placements of at most this many patches (larger ones rarely
+    #: lose a patch under the overlap limit and cost the most).
+    refine_max_count: int = Field(8, ge=0, le=1000)
 
     @model_validator(mode="after")
     def _grid_not_empty(self) -> PlacementConfig:

@@ -258,3 +258,78 @@ def active_centers(vx, vy, radius, dx, dy, out):
                     out[cnt, 1] = kr * row
                     cnt += 1
     return cnt
+
+
+@njit(cache=True)
+def _clip_area(vx, vy, cx, cy, radius):
+    """Area of the defect (vx, vy) inside the flat-topped hexagon at (cx, cy).
+
+    Sutherland-Hodgman against the six half-planes of the convex hexagon; for a non-convex
+    subject polygon the result may have degenerate edges, but its signed area is exactly the
+    area of the intersection.
+    """
+    bx = vx.copy()
+    by = vy.copy()
+    m = bx.shape[0]
+    for e in range(6):
+        a0 = e * math.pi / 3.0
+        a1 = a0 + math.pi / 3.0
+        x0 = cx + radius * math.cos(a0)
+        y0 = cy + radius * math.sin(a0)
+        ex = cx + radius * math.cos(a1) - x0
+        ey = cy + radius * math.sin(a1) - y0
+        nx = np.empty(2 * m + 2)
+        ny = np.empty(2 * m + 2)
+        k = 0
+        for i in range(m):
+            j = i + 1 if i + 1 < m else 0
+            si = ex * (by[i] - y0) - ey * (bx[i] - x0)  # >= 0: inside (left of the edge)
+            sj = ex * (by[j] - y0) - ey * (bx[j] - x0)
+            if si >= 0.0:
+                nx[k] = bx[i]
+                ny[k] = by[i]
+                k += 1
+            if (si >= 0.0) != (sj >= 0.0):
+                t = si / (si - sj)
+                nx[k] = bx[i] + t * (bx[j] - bx[i])
+                ny[k] = by[i] + t * (by[j] - by[i])
+                k += 1
+        m = k
+        if m == 0:
+            return 0.0
+        bx = nx
+        by = ny
+    s = 0.0
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        s += bx[i] * by[j] - bx[j] * by[i]
+    return abs(0.5 * s)
+
+
+@njit(cache=True)
+def solid_upper_bounds(vx, vy, centers, radius, out):
+    """Upper bound of each patch's solid-wood fraction for a lattice patch set.
+
+    ``vx, vy``: the posed defect in the lattice frame; ``centers``: (k, 2) lattice centres
+    (same frame).  The solid wood of patch i lies in ``(hex_i - D)`` plus the circular
+    segments of its circle beyond the hexagon edges that face no other patch (a segment that
+    faces a neighbour patch lies inside that neighbour's circle, since both circles pass
+    through the shared hexagon vertices).  So
+    ``solid_i <= (A_hex - area(hex_i & D) + n_free_i A_seg) / (pi R^2)``.
+    Writes the bounds into ``out`` and returns OK.
+    """
+    k = centers.shape[0]
+    a_hex = 1.5 * _SQRT3 * radius * radius
+    a_circle = math.pi * radius * radius
+    a_seg = (a_circle - a_hex) / 6.0
+    nb = _SQRT3 * radius
+    for i in range(k):
+        occupied = 0
+        for j in range(k):
+            if j != i:
+                d = math.hypot(centers[i, 0] - centers[j, 0], centers[i, 1] - centers[j, 1])
+                if abs(d - nb) < 1e-6 * radius:
+                    occupied += 1
+        inter = _clip_area(vx, vy, centers[i, 0], centers[i, 1], radius)
+        out[i] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
+    return OK

@@ -42,7 +42,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from linesim.config.placement import PlacementConfig
+from linesim.config.placement import LATTICE_OVERLAP_FRACTION, PlacementConfig
 from linesim.optimize import _placement_kernels as _k
 
 __all__ = ["Placement", "place_patches", "lattice_counts", "lattice_centers", "check_constraints"]
@@ -197,11 +197,30 @@ def check_constraints(
         if (near.sum(axis=1) >= 6).any():
             k = int(np.flatnonzero(near.sum(axis=1) >= 6)[0])
             return False, f"patch {k} is surrounded by patches (no solid wood)", np.zeros(n)
-        others = np.array(
-            [shapely.union_all(np.delete(circles, i)) for i in range(n)], dtype=object
-        )
-        on_wood = shapely.difference(on_wood, others)
-    solid = shapely.area(on_wood) / area
+    solid_area = shapely.area(on_wood)
+    if n > 1:
+        i, j = np.triu_indices(n, 1)
+        close = np.hypot(*(centers[i] - centers[j]).T) < 2 * r
+        i, j = i[close], j[close]
+        if cfg.max_overlap_fraction <= LATTICE_OVERLAP_FRACTION * (1 + 1e-5):
+            # Fast exact path: with every centre distance >= sqrt(3) R (checked above) no
+            # point lies in three circles except the lattice triple points (the smallest
+            # circle around three such centres has radius >= R), so the lenses of one
+            # patch with its neighbours are disjoint and can be subtracted one by one.
+            lens_wood = shapely.area(
+                shapely.intersection(shapely.intersection(circles[i], circles[j]), wood)
+            )
+            solid_area = (
+                solid_area
+                - np.bincount(i, lens_wood, minlength=n)
+                - np.bincount(j, lens_wood, minlength=n)
+            )
+        else:
+            others = np.array(
+                [shapely.union_all(np.delete(circles, q)) for q in range(n)], dtype=object
+            )
+            solid_area = shapely.area(shapely.difference(on_wood, others))
+    solid = np.maximum(solid_area, 0.0) / area
     if n and solid.min() < cfg.min_solid_fraction:
         k = int(np.argmin(solid))
         return (
@@ -299,6 +318,21 @@ def _pose_centers(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -
     return (c - [dx, dy]) @ _rot(-phi).T + s.centroid
 
 
+def _solid_bound(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -> np.ndarray:
+    """Cheap upper bounds of the solid-wood fractions at pose ``idx`` (lattice frame)."""
+    i, l, k = idx
+    v = s.rings[i]
+    dx, dy = k * cfg.step_x, l * cfg.step_y
+    out = np.empty((int(s.counts[i, l, k]) + 4, 2))
+    vx = np.ascontiguousarray(v[:, 0])
+    vy = np.ascontiguousarray(v[:, 1])
+    n = _k.active_centers(vx, vy, cfg.radius, dx, dy, out)
+    # the lattice frame with the defect posed: shift the defect by t instead of the centres
+    bounds = np.empty(n)
+    _k.solid_upper_bounds(vx + dx, vy + dy, np.ascontiguousarray(out[:n]), cfg.radius, bounds)
+    return bounds
+
+
 def lattice_centers(
     defect: Polygon,
     pose: tuple[float, float, float],
@@ -362,6 +396,16 @@ def _best_lattice(
             stopped = True
             break
         idx = tuple(int(a) for a in np.unravel_index(f, shape))
+        if cfg.min_solid_fraction > 0 and cnt <= cfg.max_patches:
+            ub = _solid_bound(s, cfg, idx)
+            if ub.min() < cfg.min_solid_fraction:
+                # no exact check needed: some patch cannot have enough solid wood
+                if first_reason is None:
+                    first_reason = (
+                        f"patch {int(np.argmin(ub))} has at most {ub.min():.1%} of its area on "
+                        f"solid wood, less than min_solid_fraction={cfg.min_solid_fraction:.1%}"
+                    )
+                continue
         c = _pose_centers(s, cfg, idx)
         key = np.round(np.sort(c.view(np.complex128).ravel()).view(np.float64), 6).tobytes()
         if key in seen:  # the same patch set as an already checked pose
@@ -375,7 +419,7 @@ def _best_lattice(
             if best is None:
                 best = _Best(c, idx, True, None, solid)
             pool.append(idx)
-            if len(pool) >= cfg.reduce_candidates:
+            if len(pool) >= (cfg.reduce_candidates if cfg.method == "reduce" else 1):
                 break
     if best is None:
         c = _pose_centers(s, cfg, first)
@@ -400,18 +444,8 @@ def _drop_redundant(
     if len(c) <= 1:
         return c
     circles = circle_polygons(c, radius + COVER_TOL, phase)
-    # the defect area that only circle i covers: drop the least useful first
-    unique = np.array(
-        [
-            shapely.area(
-                shapely.difference(
-                    shapely.intersection(circles[i], defect),
-                    shapely.union_all(np.delete(circles, i)),
-                )
-            )
-            for i in range(len(c))
-        ]
-    )
+    # drop the circles that cover the least defect area first
+    unique = shapely.area(shapely.intersection(circles, defect))
     keep = np.ones(len(c), dtype=bool)
     for i in np.argsort(unique, kind="stable"):
         keep[i] = False
@@ -421,75 +455,87 @@ def _drop_redundant(
     return c[keep]
 
 
+def _sample_points(defect: Polygon, spacing: float) -> np.ndarray:
+    """The defect's vertices, points along its edges ``spacing`` apart and an interior grid
+    twice as coarse (the exact shapely check decides; the samples only guide the search)."""
+    seg = shapely.segmentize(defect.exterior, spacing)
+    x0, y0, x1, y1 = defect.bounds
+    h = 2 * spacing
+    gx, gy = np.meshgrid(np.arange(x0 + h / 2, x1, h), np.arange(y0 + h / 2, y1, h))
+    gx, gy = gx.ravel(), gy.ravel()
+    inside = shapely.contains_xy(defect, gx, gy)
+    return np.vstack([shapely.get_coordinates(seg)[:-1], np.c_[gx[inside], gy[inside]]])
+
+
+def _min_distance(cfg: PlacementConfig) -> float:
+    """Smallest centre distance [m] whose lens is within ``max_overlap_fraction``."""
+    r = cfg.radius
+    target = cfg.max_overlap_fraction * math.pi * r**2
+    lo, hi = 0.0, 2.0 * r  # lens area decreases with the distance
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _lens_area(np.array(mid), r) > target:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def _push_apart(c: np.ndarray, dmin: float, passes: int = 8) -> np.ndarray:
+    """Move pairs of centres closer than ``dmin`` apart symmetrically (projection)."""
+    c = c.copy()
+    k = len(c)
+    for _ in range(passes):
+        moved = False
+        for i in range(k):
+            for j in range(i + 1, k):
+                v = c[j] - c[i]
+                dist = math.hypot(v[0], v[1])
+                if dist < dmin:
+                    u = v / dist if dist > 0 else np.array([1.0, 0.0])
+                    push = 0.5 * (dmin - dist) * (1 + 1e-9) + 1e-12
+                    c[i] -= push * u
+                    c[j] += push * u
+                    moved = True
+        if not moved:
+            break
+    return c
+
+
 def _refine(
     centers: np.ndarray,
     defect: Polygon,
-    outline: Polygon,
     cfg: PlacementConfig,
-    budget: int,
-    deadline: float | None,
-) -> tuple[np.ndarray | None, int]:
-    """Pattern search for a covering with the given centres moved (continuous refinement).
+    points: np.ndarray,
+) -> np.ndarray | None:
+    """Continuous local refinement: move the centres to cover the defect.
 
-    Minimises the uncovered defect area plus the overlap beyond ``max_overlap_fraction`` and
-    the distance of off-panel centres; returns the centres once they cover the defect (or
-    None) and the evaluations used.
+    A projected k-centre descent on the defect's sample points: assign every point to its
+    nearest centre, move every centre to the centre of the minimum enclosing circle of its
+    points (the one-centre of its cluster), then push pairs closer than sqrt(3) R apart (more
+    overlap than lattice neighbours is not allowed, 3.1b).  Returns the centres as soon as the
+    circles cover the defect exactly (shapely), else None.
     """
     r = cfg.radius
-    lens_max = cfg.max_overlap_fraction * math.pi * r**2
-    prep = shapely.prepare
-    prep(defect)
-
-    def f(c: np.ndarray) -> float:
-        u = shapely.difference(defect, shapely.union_all(circle_polygons(c, r + COVER_TOL)))
-        val = u.area
-        if len(c) > 1:
-            val += float(np.maximum(_lens_area(_pair_distances(c), r) - lens_max, 0).sum())
-        if cfg.centers_on_panel:
-            on = shapely.intersects_xy(outline, c[:, 0], c[:, 1])
-            if not on.all():
-                pts = shapely.points(c[~on])
-                val += float(shapely.distance(outline, pts).sum()) * r
-        return val
-
-    c = centers.copy()
-    fc = f(c)
-    used = 1
-    step = r / 3.0
-    dirs = np.array([[1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [-1, -1], [1, -1], [-1, 1]]) / [
-        1,
-        1,
-        1,
-        1,
-        math.sqrt(2),
-        math.sqrt(2),
-        math.sqrt(2),
-        math.sqrt(2),
-    ]
-    while used < budget and step > r / 300:
-        if fc <= _AREA_EPS and _covers(c, defect, r, 0.0):
-            return c, used
-        if deadline is not None and time.perf_counter() > deadline:
+    dmin = _min_distance(cfg)
+    c = _push_apart(centers, dmin)
+    k = len(c)
+    for _ in range(cfg.refine_iterations):
+        d = np.hypot(*(points[:, None, :] - c[None, :, :]).transpose(2, 0, 1))
+        a = d.argmin(axis=1)
+        worst = d[np.arange(len(points)), a].max()
+        if worst <= r and _covers(c, defect, r, 0.0):
+            return c
+        if len(np.unique(a)) < k:  # a centre lost all its points
+            return None
+        o = np.argsort(a, kind="stable")
+        mps = shapely.multipoints(points[o], indices=a[o])
+        new = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(mps)))
+        new = _push_apart(new, dmin)
+        if np.abs(new - c).max() < 1e-6:
             break
-        improved = False
-        for j in range(len(c)):
-            for d in dirs:
-                trial = c.copy()
-                trial[j] += step * d
-                ft = f(trial)
-                used += 1
-                if ft < fc:
-                    c, fc, improved = trial, ft, True
-                    break
-                if used >= budget:
-                    break
-            if used >= budget:
-                break
-        if not improved:
-            step *= 0.5
-    if fc <= _AREA_EPS and _covers(c, defect, r, 0.0):
-        return c, used
-    return None, used
+        c = new
+    return c if _covers(c, defect, r, 0.0) else None
 
 
 # ----------------------------------------------------------------------------------------
@@ -597,33 +643,25 @@ def place_patches(
                     centers, solid, phase = c, sol, ph
                     pose = (idx[2] * cfg.step_x, idx[1] * cfg.step_y, idx[0] * cfg.step_phi)
         # Continuous refinement: try to do with one patch fewer, repeatedly.
-        budget = cfg.refine_evaluations
-        while len(centers) >= 3 and budget > 0:
+        points = None
+        while 3 <= len(centers) <= cfg.refine_max_count and cfg.refine_starts > 0:
             if deadline is not None and time.perf_counter() > deadline:
                 stopped = True
                 break
+            if points is None:
+                points = _sample_points(defect, cfg.refine_spacing)
+            circles = circle_polygons(centers, r + COVER_TOL, phase)
+            useful = shapely.area(shapely.intersection(circles, defect))
             found = None
-            circles = circle_polygons(centers, r, phase)
-            unique = [
-                shapely.area(
-                    shapely.difference(
-                        shapely.intersection(circles[i], defect),
-                        shapely.union_all(np.delete(circles, i)),
-                    )
-                )
-                for i in range(len(centers))
-            ]
-            for i in np.argsort(unique)[:2]:
-                c, used = _refine(np.delete(centers, i, axis=0), defect, outline, cfg,
-                                  budget, deadline)
-                budget -= used
+            for i in np.argsort(useful, kind="stable")[: cfg.refine_starts]:
+                if deadline is not None and time.perf_counter() > deadline:
+                    break
+                c = _refine(np.delete(centers, i, axis=0), defect, cfg, points)
                 if c is not None:
-                    ok, _, sol = check_constraints(c, defect, outline, cfg, phase=0.0, wood=wood)
+                    ok, _, sol = check_constraints(c, defect, outline, cfg, wood=wood)
                     if ok:
                         found = (c, sol)
                         break
-                if budget <= 0:
-                    break
             if found is None:
                 break
             centers, solid = found
