@@ -213,7 +213,7 @@ def _check_units(obj: dict) -> None:
 def _defect_polygons(xy: np.ndarray) -> list[Polygon]:
     """The valid single-contour polygon(s) of ring ``xy``, repairing a self-touching ring."""
     poly = Polygon(xy)
-    if poly.area <= 0:
+    if poly.convex_hull.area <= 0 or (poly.is_valid and poly.area <= 0):
         raise PanelDataError(f"defect polygon is empty (area {poly.area!r} m^2)")
     if poly.is_valid:
         return [poly]
