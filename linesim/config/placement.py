@@ -87,7 +87,7 @@ class PlacementConfig(Model):
     #: many starts (a lattice solution minus one of its least useful patches) per level, and
     #: the spacing of the defect's sample points [m].
     refine_iterations: int = Field(15, ge=0, le=100000)
-    refine_starts: int = Field(2, ge=0, le=1000)
+    refine_starts: int = Field(1, ge=0, le=1000)
     refine_spacing: float = Field(0.001, gt=0, le=0.01)
     #: "reduce": refine only placements of at most this many patches (larger ones rarely
     #: lose a patch under the overlap limit and cost the most).

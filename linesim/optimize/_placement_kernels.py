@@ -97,9 +97,18 @@ def _slice_intervals(vx, vy, y, radius, lo, hi):
                 if x + w > b:
                     b = x + w
         if a < b:
-            lo[m] = a
-            hi[m] = b
-            m += 1
+            # Consecutive edges usually give overlapping intervals: extend the last one
+            # instead of storing another, so that the merge sort sees few intervals and
+            # the cost stays linear in the number of vertices (Figure 3.4 experiment).
+            if m > 0 and a <= hi[m - 1] and b >= lo[m - 1]:
+                if a < lo[m - 1]:
+                    lo[m - 1] = a
+                if b > hi[m - 1]:
+                    hi[m - 1] = b
+            else:
+                lo[m] = a
+                hi[m] = b
+                m += 1
     # Interior spans of D itself (crossing parity, half-open rule on the vertices).
     start = m
     for i in range(n):
