@@ -190,7 +190,8 @@ def test_geojson_round_trip_is_exact(panels, tmp_path):
     assert [d.id for d in back] == [d.id for d in p.top]
     for a, b in zip(p.top, back, strict=True):
         assert a.kind == b.kind
-        assert np.array_equal(shapely.get_coordinates(a.polygon), shapely.get_coordinates(b.polygon))
+        assert np.array_equal(shapely.get_coordinates(a.polygon),
+                              shapely.get_coordinates(b.polygon))
 
 
 coord = st.floats(0.0, 0.5, allow_nan=False, allow_infinity=False, width=64)

@@ -283,11 +283,11 @@ def test_solid_bound_is_an_upper_bound_of_the_exact_fraction():
             # independent exact fractions with fine shapely disks
             disks = [shapely.Point(x, y).buffer(R, quad_segs=128) for x, y in c]
             wood = OUTLINE.difference(d)
-            ref = np.array([
-                disk.intersection(wood).difference(
-                    shapely.union_all(disks[:k] + disks[k + 1:])).area / (math.pi * R**2)
-                for k, disk in enumerate(disks)
-            ]) if len(disks) > 1 else np.array([disks[0].intersection(wood).area / (math.pi * R**2)])
+            ref = []
+            for k, disk in enumerate(disks):
+                others = shapely.union_all(disks[:k] + disks[k + 1:])
+                ref.append(disk.intersection(wood).difference(others).area / (math.pi * R**2))
+            ref = np.array(ref)
             np.testing.assert_allclose(exact, ref, atol=2e-3)
             assert (_solid_bound(s, cfg, idx) >= ref - 2e-3).all()
 

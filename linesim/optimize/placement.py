@@ -173,7 +173,8 @@ def check_constraints(
         on = shapely.intersects_xy(outline, centers[:, 0], centers[:, 1])
         if not on.all():
             k = int(np.flatnonzero(~on)[0])
-            return False, f"patch {k} centre {tuple(centers[k].round(4))} is off the panel", np.zeros(n)
+            why = f"patch {k} centre {tuple(centers[k].round(4))} is off the panel"
+            return False, why, np.zeros(n)
     if n > 1:
         frac = _lens_area(_pair_distances(centers), r) / (math.pi * r**2)
         worst = float(frac.max())
