@@ -8,6 +8,8 @@ import os
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from linesim.config import PlacementConfig
@@ -268,7 +270,7 @@ def _lens(d: float) -> float:
 
 
 def test_solid_bound_is_an_upper_bound_of_the_exact_fraction():
-    from linesim.optimize.placement import _search, _solid_bound, _pose_centers, check_constraints
+    from linesim.optimize.placement import _pose_centers, _search, _solid_bound, check_constraints
 
     rng = np.random.default_rng(11)
     cfg = PlacementConfig(min_solid_fraction=0.0, max_patches=100)
@@ -314,3 +316,21 @@ def test_refinement_with_a_relaxed_overlap_limit_saves_patches_and_still_covers(
         assert covered_by_sampling(d, r.centers, rng)
         saved += r.count < h.count
     assert saved >= 1
+
+
+@settings(max_examples=25)
+@given(
+    st.integers(0, 2**32 - 1),
+    st.floats(0.2, 2.6),
+    st.integers(3, 70),
+    st.sampled_from(["hex", "reduce"]),
+)
+def test_property_placement_covers_and_never_exceeds_the_lattice(seed, size, n, method):
+    rng = np.random.default_rng(seed)
+    d = defect(rng, size, n)
+    p = place_patches(d, OUTLINE, method=method)
+    assert p.covered and covered_by_sampling(d, p.centers, rng, n=1500)
+    assert 1 <= p.count <= p.lattice_count
+    assert p.feasible == (p.reason is None)
+    if p.feasible:
+        _independent_constraint_check(p, d, PlacementConfig())
