@@ -22,8 +22,10 @@ Two methods, selectable for comparison on the same defects:
     Then patches whose removal leaves the defect covered are dropped (on the best few lattice
     poses), and a continuous local refinement (pattern search on the centres, minimising the
     uncovered area under the overlap and on-panel constraints) tries to remove one more,
-    repeatedly.  It never returns more patches than the lattice optimum, and every result is
-    checked for coverage and constraints exactly with shapely.
+    repeatedly.  A lattice optimum one or two above ``max_patches`` goes through the same
+    reduction, which may make the defect patchable.  It never returns more patches than the
+    lattice optimum, and every result is checked for coverage and constraints exactly with
+    shapely.
 
 Coverage is checked with shapely on regular 96-gons inscribed in the circles: an inscribed
 polygon lies inside its circle, so "the polygons cover the defect" implies "the circles do"
@@ -630,9 +632,11 @@ def place_patches(
     centers, feasible, reason, solid = best.centers, best.feasible, best.reason, best.solid
     stopped = s.stopped_early or stopped_checks
 
-    if cfg.method == "reduce" and feasible:
+    # A lattice optimum just above max_patches may still be rescued by the reduction.
+    rescue = not feasible and not stopped and cfg.max_patches < lattice_n <= cfg.max_patches + 2
+    if cfg.method == "reduce" and (feasible or rescue):
         # Drop redundant circles on the best lattice poses (never more patches).
-        for idx in pool:
+        for idx in pool if feasible else [best.idx]:
             if deadline is not None and time.perf_counter() > deadline:
                 stopped = True
                 break
@@ -643,9 +647,11 @@ def place_patches(
                 if ok:
                     centers, solid, phase = c, sol, ph
                     pose = (idx[2] * cfg.step_x, idx[1] * cfg.step_y, idx[0] * cfg.step_phi)
+                    feasible, reason = True, None
         # Continuous refinement: try to do with one patch fewer, repeatedly.
         points = None
-        while 3 <= len(centers) <= cfg.refine_max_count and cfg.refine_starts > 0:
+        top = max(cfg.refine_max_count, cfg.max_patches + 2 if rescue else 0)
+        while 3 <= len(centers) <= top and cfg.refine_starts > 0:
             if deadline is not None and time.perf_counter() > deadline:
                 stopped = True
                 break
@@ -667,6 +673,7 @@ def place_patches(
                 break
             centers, solid = found
             phase = 0.0
+            feasible, reason = True, None
 
     covered = _covers(centers, defect, r, phase)
     if feasible and not covered:  # pragma: no cover - guarded by construction
