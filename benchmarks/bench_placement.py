@@ -179,8 +179,8 @@ def main() -> None:
     # 5: counts ------------------------------------------------------------------------
     print("\n== patch counts: lattice search (hex) vs reduce")
     feas = hf.astype(bool)
-    print("hex count distribution:", dict(sorted(Counter(hc.astype(int)).items())))
-    print("reduce count distribution:", dict(sorted(Counter(rc.astype(int)).items())))
+    print("hex count distribution:", dict(sorted(Counter(hc.astype(int).tolist()).items())))
+    print("reduce count distribution:", dict(sorted(Counter(rc.astype(int).tolist()).items())))
     print(f"one patch: hex {np.mean(hc == 1):.1%}, reduce {np.mean(rc == 1):.1%}; "
           f"infeasible (panel rejected): hex {np.mean(~feas):.1%}, reduce {np.mean(rf == 0):.1%}")
     saved = (rc < hc) & rf.astype(bool)
@@ -246,7 +246,7 @@ def main() -> None:
         for f, ti in zip(factors, t, strict=True):
             th_norm = thesis_fit @ [f * f, f, 1]
             print(f"  F = {f:5d} ({n0 * f:6d} vertices): {ti * 1e3:9.2f} ms, t_F/t_D = "
-                  f"{ti / t[0]:8.2f}  (thesis fit (3.4): {th_norm:8.2f})")
+                  f"{ti / t[0]:8.2f}  (thesis fit (3.4) as printed: {th_norm:8.2f})")
         print(f"  fitted growth exponent (log-log, F >= 10): {slope:.2f}; quadratic fit "
               f"c2 = {c[0]:.2e}, c1 = {c[1]:.3f}, c0 = {c[2]:.3f} (thesis: 0.0025, 0.1479, "
               "0.0028)")

@@ -401,7 +401,8 @@ def _best_lattice(
         idx = tuple(int(a) for a in np.unravel_index(f, shape))
         if cfg.min_solid_fraction > 0 and cnt <= cfg.max_patches:
             ub = _solid_bound(s, cfg, idx)
-            if ub.min() < cfg.min_solid_fraction:
+            # (margin: the exact check measures on inscribed 96-gons, 0.07 % smaller)
+            if ub.min() * (1 + 1e-3) < cfg.min_solid_fraction:
                 # no exact check needed: some patch cannot have enough solid wood
                 if first_reason is None:
                     first_reason = (

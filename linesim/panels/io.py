@@ -294,8 +294,10 @@ def side_from_geojson(
                 warnings.warn(
                     PanelDataWarning(
                         str(PanelDataError(
-                            f"self-touching ring repaired: split into {len(polys)} defect(s) "
-                            "at the touching points (area unchanged)", defect=did, **loc))
+                            "self-touching ring repaired: "
+                            + (f"split into {len(polys)} defects at the touching points"
+                               if len(polys) > 1 else "ring re-traced without the touch")
+                            + " (area unchanged)", defect=did, **loc))
                     ),
                     stacklevel=2,
                 )
