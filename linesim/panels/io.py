@@ -213,7 +213,7 @@ def _check_units(obj: dict) -> None:
 def _defect_polygons(xy: np.ndarray) -> list[Polygon]:
     """The valid single-contour polygon(s) of ring ``xy``, repairing a self-touching ring."""
     poly = Polygon(xy)
-    if poly.area <= 0:
+    if poly.convex_hull.area <= 0 or (poly.is_valid and poly.area <= 0):
         raise PanelDataError(f"defect polygon is empty (area {poly.area!r} m^2)")
     if poly.is_valid:
         return [poly]
@@ -294,8 +294,10 @@ def side_from_geojson(
                 warnings.warn(
                     PanelDataWarning(
                         str(PanelDataError(
-                            f"self-touching ring repaired: split into {len(polys)} defect(s) "
-                            "at the touching points (area unchanged)", defect=did, **loc))
+                            "self-touching ring repaired: "
+                            + (f"split into {len(polys)} defects at the touching points"
+                               if len(polys) > 1 else "ring re-traced without the touch")
+                            + " (area unchanged)", defect=did, **loc))
                     ),
                     stacklevel=2,
                 )
