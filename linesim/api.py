@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from linesim import __version__
-from linesim.config import load_model
+from linesim.config import RobotScenario, load_model
 from linesim.config.plant import PlantLayout
 
 DEFAULT_LAYOUT = "envisaged.yaml"
@@ -36,9 +36,14 @@ def shipped_layouts() -> dict[str, Path]:
     return {p.name: Path(str(p)) for p in folder.iterdir() if p.name.endswith(".yaml")}
 
 
-def resolve_layout(config: str | os.PathLike | PlantLayout | None) -> tuple[PlantLayout, str]:
-    """A validated layout from a path, a shipped layout name, or a loaded layout."""
-    if isinstance(config, PlantLayout):
+def resolve_layout(config: str | os.PathLike | PlantLayout | RobotScenario | None
+                   ) -> tuple[PlantLayout | RobotScenario, str]:
+    """A validated layout from a path, a shipped layout name, or a loaded layout.
+
+    A file with ``kind: robot`` is a single-robot scenario (e.g. ``fig5_3.yaml``), any
+    other a plant layout.
+    """
+    if isinstance(config, PlantLayout | RobotScenario):
         return config, "<layout>"
     if config is None:
         config = DEFAULT_LAYOUT
@@ -49,7 +54,19 @@ def resolve_layout(config: str | os.PathLike | PlantLayout | None) -> tuple[Plan
             path = shipped[path.name]
         elif f"{path.name}.yaml" in shipped and len(path.parts) == 1:
             path = shipped[f"{path.name}.yaml"]
-    return load_model(path, PlantLayout), str(path)
+    kind = _peek_kind(path)
+    model = RobotScenario if kind == "robot" else PlantLayout
+    return load_model(path, model), str(path)
+
+
+def _peek_kind(path: Path) -> str | None:
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        return None  # load_model reports the problem with the file's name
+    return data.get("kind") if isinstance(data, dict) else None
 
 
 @dataclass
@@ -101,6 +118,7 @@ def run(
     panels: int | None = None,
     seed: int | None = None,
     fidelity: str | None = None,
+    warmup: float | None = None,
     out: str | os.PathLike | None = None,
     progress: bool | Callable[[str, float, float], None] = False,
     cache: str | os.PathLike | None | bool = True,
@@ -119,6 +137,8 @@ def run(
         Default: the layout's horizon.
     seed, fidelity
         Override the layout's seed and positioning fidelity (kinematic | dynamic).
+    warmup
+        Override the warm-up [h] excluded from the KPIs.
     out
         Output folder for the results store, Parquet files, KPI JSON and report; nothing is
         written if None.
@@ -134,6 +154,9 @@ def run(
 
     t_wall = time.perf_counter()
     layout, source = resolve_layout(config)
+    if isinstance(layout, RobotScenario):
+        return _run_robot_scenario(layout, source, seed=seed, fidelity=fidelity, out=out,
+                                   report=report, t_wall=t_wall)
     updates: dict[str, Any] = {}
     if seed is not None:
         updates["seed"] = seed
@@ -141,12 +164,20 @@ def run(
         if fidelity not in ("kinematic", "dynamic"):
             raise ValueError(f"fidelity must be 'kinematic' or 'dynamic', got {fidelity!r}")
         updates["fidelity"] = fidelity
-    if hours is not None or panels is not None:
-        updates["horizon"] = layout.horizon.model_copy(update={"hours": hours, "panels": panels})
+    if hours is not None or panels is not None or warmup is not None:
+        hz_upd: dict[str, Any] = {}
+        if hours is not None or panels is not None:
+            hz_upd.update(hours=hours, panels=panels)
+        if warmup is not None:
+            hz_upd["warmup"] = warmup
+        updates["horizon"] = layout.horizon.model_copy(update=hz_upd)
     if updates:
         layout = PlantLayout.model_validate({**layout.model_dump(), **{
             k: (v.model_dump() if hasattr(v, "model_dump") else v) for k, v in updates.items()}})
     hz = layout.horizon
+    if hz.hours is not None and hz.warmup >= hz.hours:
+        raise ValueError(f"the warm-up ({hz.warmup} h) must be shorter than the horizon "
+                         f"({hz.hours} h): no time would be left for the KPIs")
     report_cb = _progress(progress)
 
     n = _panel_count(layout, hz.hours, hz.panels)
@@ -215,27 +246,36 @@ def _simulate(layout, plist, provider, corrupt, out, check, report_cb, source, r
     kpis["programs_computed"] = provider.computed
     result = RunResult(kpis, tables, layout, out_dir, interrupted=interrupted)
     if out_dir is not None:
-        from linesim.record import RESULTS_FILE, export_parquet, write_store
-
-        meta = {"layout": layout.model_dump(mode="json"), "source": source,
-                "seed": layout.seed, "fidelity": layout.fidelity, "version": __version__,
-                "python": platform.python_version(), "status":
-                "interrupted" if interrupted else "complete"}
-        result.files["store"] = write_store(out_dir / RESULTS_FILE, tables, kpis, meta)
-        for p in export_parquet(tables, out_dir / "parquet"):
-            result.files[p.stem + ".parquet"] = p
-        kpi_path = out_dir / "kpis.json"
-        tmp = kpi_path.with_name("kpis.json.tmp")
-        tmp.write_text(json.dumps(kpis, indent=2, default=float))
-        os.replace(tmp, kpi_path)
-        result.files["kpis"] = kpi_path
-        if repo_path is not None:
-            result.files["repository"] = repo_path
-        if report:
-            from linesim.report import write_report
-
-            result.files["report"] = write_report(out_dir, tables, kpis, meta)
+        _write_outputs(result, layout, source, layout.seed, layout.fidelity, report,
+                       repo_path=repo_path, status="interrupted" if interrupted else "complete")
     return result
+
+
+def _write_outputs(result: RunResult, layout, source, seed, fidelity, report, *, repo_path,
+                   status: str = "complete") -> None:
+    from linesim.record import RESULTS_FILE, export_parquet, write_store
+
+    out_dir = result.out
+    assert out_dir is not None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tables, kpis = result.tables, result.kpis
+    meta = {"layout": layout.model_dump(mode="json"), "source": source, "seed": seed,
+            "fidelity": fidelity, "version": __version__,
+            "python": platform.python_version(), "status": status}
+    result.files["store"] = write_store(out_dir / RESULTS_FILE, tables, kpis, meta)
+    for p in export_parquet(tables, out_dir / "parquet"):
+        result.files[p.stem + ".parquet"] = p
+    kpi_path = out_dir / "kpis.json"
+    tmp = kpi_path.with_name("kpis.json.tmp")
+    tmp.write_text(json.dumps(kpis, indent=2, default=float))
+    os.replace(tmp, kpi_path)
+    result.files["kpis"] = kpi_path
+    if repo_path is not None:
+        result.files["repository"] = repo_path
+    if report:
+        from linesim.report import write_report
+
+        result.files["report"] = write_report(out_dir, tables, kpis, meta)
 
 
 def _defects_table(panels) -> pd.DataFrame:
@@ -280,3 +320,38 @@ def _progress(progress) -> Callable[[str, float, float], None] | None:
             bar.close()
 
     return cb
+
+
+def _run_robot_scenario(scenario: RobotScenario, source: str, *, seed, fidelity, out, report,
+                        t_wall) -> RunResult:
+    """``linesim run`` on a single-robot scenario: the same artefacts as a plant run."""
+    from linesim.plant import run_robot_scenario
+    from linesim.plant.trace import sensor_signals
+    from linesim.record import compute_kpis
+
+    if fidelity is not None and fidelity not in ("kinematic", "dynamic"):
+        raise ValueError(f"fidelity must be 'kinematic' or 'dynamic', got {fidelity!r}")
+    robot_run = run_robot_scenario(scenario, fidelity=fidelity, seed=seed)
+    tables = robot_run.frames()
+    sides = tables["sides"]
+    by_id = {p.id: p for p in scenario.panels}
+    tables["panels"] = pd.DataFrame({
+        "panel": sides["panel"], "length": sides["length"], "width": sides["width"],
+        "thickness": np.nan, "mass": sides["mass"], "area": sides["length"] * sides["width"],
+        "defects_top": 0, "defects_bottom": 0,
+        "patches_top": [len(by_id[p].patches) if by_id[p].side == "top" else 0
+                        for p in sides["panel"]],
+        "patches_bottom": [len(by_id[p].patches) if by_id[p].side == "bottom" else 0
+                           for p in sides["panel"]],
+        "scanned": sides["arrived"], "finished": sides["left"], "fate": "outbound",
+        "reason": None, "line": "robot"})
+    tables.update(sensor_signals(tables, cfg=scenario.robot))
+    kpis = compute_kpis(tables, end=robot_run.end, warmup=0.0)
+    kpis["simulated_seconds"] = robot_run.end
+    kpis["wall_seconds"] = time.perf_counter() - t_wall
+    kpis["interrupted"] = False
+    result = RunResult(kpis, tables, scenario, None if out is None else Path(out))
+    if out is not None:
+        _write_outputs(result, scenario, source, seed if seed is not None else scenario.seed,
+                       fidelity or scenario.robot.fidelity, report, repo_path=None)
+    return result

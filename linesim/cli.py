@@ -26,9 +26,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     try:
         res = run(args.config, hours=args.hours, panels=args.panels, seed=args.seed,
-                  fidelity=args.fidelity, out=args.out, progress=not args.quiet,
+                  fidelity=args.fidelity, warmup=args.warmup, out=args.out, progress=not args.quiet,
                   cache=False if args.no_cache else True)
-    except (ConfigError, FileNotFoundError) as exc:
+    except (ConfigError, FileNotFoundError, ValueError) as exc:
         print(f"linesim run: {exc}", file=sys.stderr)
         return 2
     k = res.kpis
@@ -89,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--panels", type=int, help="stop after this many panels have left")
     p_run.add_argument("--seed", type=int, help="random seed (default: the layout's)")
     p_run.add_argument("--fidelity", choices=["kinematic", "dynamic"])
+    p_run.add_argument("--warmup", type=float, help="warm-up hours excluded from the KPIs")
     p_run.add_argument("--out", default="out", help="output folder (default: ./out)")
     p_run.add_argument("--no-cache", action="store_true", help="do not use the program cache")
     p_run.add_argument("--quiet", action="store_true", help="no progress bar")

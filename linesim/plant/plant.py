@@ -117,8 +117,8 @@ class Line:
     def _on_feed_in(self, job: RobotJob) -> simpy.Event | None:
         return self.plant.repository.request(job.panel, job.side)
 
-    def _on_move_out(self, job: RobotJob) -> None:
-        self.plant.repository.give_back(job.panel, job.side, self.plant.env.now)
+    def _on_move_out(self, job: RobotJob, done: list[int]) -> None:
+        self.plant.repository.give_back(job.panel, job.side, self.plant.env.now, done)
 
     def _leaver(self, nxt: Any) -> Callable[[RobotJob], simpy.Event]:
         def leave(job: RobotJob) -> simpy.Event:

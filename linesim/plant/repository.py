@@ -9,6 +9,7 @@ Robots request a side's data set at feed-in and return it, patches marked, at mo
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from pathlib import Path
 
@@ -27,7 +28,7 @@ CREATE TABLE IF NOT EXISTS panels (
 CREATE TABLE IF NOT EXISTS programs (
     panel TEXT, side TEXT, accepted INTEGER, reason TEXT, n_patches INTEGER,
     predicted_duration REAL, compute_time REAL, ready REAL, program TEXT,
-    requested REAL, returned REAL, PRIMARY KEY (panel, side));
+    requested REAL, returned REAL, patched TEXT, PRIMARY KEY (panel, side));
 """
 
 
@@ -67,7 +68,7 @@ class KnowledgeRepository:
             t += self.compute_time(panel, side, comp)
             self._ready[(panel.id, side)] = t
             self.db.execute(
-                "INSERT OR REPLACE INTO programs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL)",
+                "INSERT OR REPLACE INTO programs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL, NULL)",
                 (panel.id, side, int(prog.accepted), prog.reason, prog.n_patches, prog.duration,
                  t - now, t, prog.to_json()))
         if t - now > self.cfg.budget:
@@ -98,9 +99,11 @@ class KnowledgeRepository:
             return self.env.timeout(ready - self.env.now)
         return None
 
-    def give_back(self, panel: str, side: str, now: float) -> None:
-        self.db.execute("UPDATE programs SET returned = ? WHERE panel = ? AND side = ?",
-                        (now, panel, side))
+    def give_back(self, panel: str, side: str, now: float, patched: list[int]) -> None:
+        """Move-out returns the data set with the patches marked (5.1)."""
+        self.db.execute(
+            "UPDATE programs SET returned = ?, patched = ? WHERE panel = ? AND side = ?",
+            (now, json.dumps(patched), panel, side))
 
     def commit(self) -> None:
         self.db.commit()

@@ -248,7 +248,7 @@ class Robot:
         rng: np.random.Generator | None = None,
         positioner: Positioner | None = None,
         on_feed_in: Callable[[RobotJob], Any] | None = None,
-        on_move_out: Callable[[RobotJob], Any] | None = None,
+        on_move_out: Callable[[RobotJob, list[int]], Any] | None = None,
         on_leave: Callable[[RobotJob], Any] | None = None,
     ) -> None:
         self.env = env
@@ -279,6 +279,7 @@ class Robot:
         self.in_count = 0
         self.reserved_inbound = 0  # panels on their way to Conveyor 1 (plant transfers)
         self._flow_state = -1
+        self._blocked = self._starved = False
         self._procs = [env.process(self._table1()), env.process(self._table2()),
                        env.process(self._watchdog())]
         for machine in (self.t1, self.t2):
@@ -287,8 +288,18 @@ class Robot:
 
     # -- helpers -------------------------------------------------------------------------
     def _flow(self, what: str) -> None:
-        """Robot-level flow state for blocking / starving KPIs (0 working, 1 starved,
-        2 blocked: Conveyor 2 cannot hand the previous panel on)."""
+        """Robot-level flow state for blocking / starving KPIs: 2 blocked while XY-Table 2
+        cannot move out because Conveyor 2 cannot hand the previous panel on; else 1 starved
+        while XY-Table 1 waits for a panel; else 0 working."""
+        if what == "blocked":
+            self._blocked = True
+        elif what == "unblocked":
+            self._blocked = False
+        elif what == "starved":
+            self._starved = True
+        else:
+            self._starved = False
+        what = "blocked" if self._blocked else ("starved" if self._starved else "working")
         code = {"working": 0, "starved": 1, "blocked": 2}[what]
         if code != self._flow_state:
             self._flow_state = code
@@ -408,7 +419,13 @@ class Robot:
 
         if not clear():
             t0 = self.env.now
+            # waiting for a panel that Conveyor 2 cannot hand on: the robot is blocked
+            blocked = bool(self.outfeed)
+            if blocked:
+                self._flow("blocked")
             yield from self.wait_until(clear)
+            if blocked:
+                self._flow("unblocked")
             self.log.event(self.env.now, self.name, "interlock", panel.id,
                            f"waited {self.env.now - t0:.3f} s for the panel ahead")
 
@@ -580,11 +597,11 @@ class Robot:
             if self.outfeed:  # Conveyor 2 still holds the previous panel: blocked
                 self._flow("blocked")
                 yield from self.wait_until(lambda: not self.outfeed)
-                self._flow("working")
+                self._flow("unblocked")
             # Move-Out State: return data, lower, belts and Conveyor 2 move the panel out
             m.enter(Table2State.MOVE_OUT)
-            if self.on_move_out is not None:
-                res = self.on_move_out(panel.job)
+            if self.on_move_out is not None:  # the data set goes back, patches marked
+                res = self.on_move_out(panel.job, list(panel.done))
                 if isinstance(res, simpy.events.Event):
                     yield res
             yield from m.set_elevated(False)

@@ -1,0 +1,179 @@
+"""The whole plant (issue #7): conservation, determinism, KPIs, layouts, ``linesim run``."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import linesim
+from linesim.api import resolve_layout, shipped_layouts
+from linesim.cli import main
+from linesim.config import ConfigError, parse_model
+from linesim.config.plant import PlantLayout
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def cache(tmp_path_factory):
+    """One program cache for the whole session: runs with the same panels share programs."""
+    return tmp_path_factory.mktemp("cache") / "programs.sqlite"
+
+
+def layout(name: str = "envisaged", **changes) -> PlantLayout:
+    base, _ = resolve_layout(name)
+    data = base.model_dump()
+    for path, value in changes.items():
+        node = data
+        *head, last = path.split("__")
+        for k in head:
+            node = node[int(k)] if isinstance(node, list) else node[k]
+        node[last] = value
+    return PlantLayout.model_validate(data)
+
+
+def test_shipped_layouts_are_valid():
+    names = set(shipped_layouts())
+    assert {"envisaged.yaml", "prototype.yaml", "fig5_3.yaml"} <= names
+    for name in names:
+        resolve_layout(name)
+    # configs/ shows the same files
+    for name in names:
+        assert (ROOT / "configs" / name).read_text() == shipped_layouts()[name].read_text()
+
+
+def test_conservation_under_faults(cache):
+    """Every panel is accounted for at every transition (check=True raises otherwise),
+    with fingerprinting failures, corrupt scanner data and rejected panels."""
+    lay = layout(source__corrupt_share=0.1, buffer__capacity=6)
+    data = lay.model_dump()
+    data["lines"][0]["fingerprinter"].update(p_fail=0.3, on_fail="retry", retries=1)
+    lay = PlantLayout.model_validate(data)
+    res = linesim.run(lay, hours=0.4, seed=3, cache=cache, check=True, report=False,
+                      warmup=0.1)
+    panels = res.tables["panels"]
+    fates = panels["fate"].value_counts().to_dict()
+    scanned = panels["scanned"].notna().sum()
+    assert scanned == sum(v for k, v in fates.items() if k != "inbound")
+    assert fates.get("rework", 0) > 0  # corrupt data and failed identifications
+    assert fates.get("outbound", 0) > 0
+    reasons = set(panels["reason"].dropna())
+    assert "corrupt scanner data" in reasons
+    assert "fingerprinting failed" in reasons
+    # each outbound panel had both sides patched by the robots, as planned
+    sides = res.tables["sides"]
+    out = set(panels.loc[panels.fate == "outbound", "panel"])
+    assert out <= set(sides.loc[sides.side == "top", "panel"])
+    assert out <= set(sides.loc[sides.side == "bottom", "panel"])
+
+
+def test_same_seed_same_results(cache):
+    a = linesim.run("envisaged", hours=0.25, seed=5, cache=cache, report=False, warmup=0.05)
+    b = linesim.run("envisaged", hours=0.25, seed=5, cache=cache, report=False, warmup=0.05)
+    for name in ("events", "states", "patches", "positioning", "panels"):
+        pd.testing.assert_frame_equal(a.tables[name], b.tables[name])
+    assert a.kpis["throughput"] == b.kpis["throughput"]
+    c = linesim.run("envisaged", hours=0.25, seed=6, cache=cache, report=False, warmup=0.05)
+    assert not a.tables["panels"]["length"].equals(c.tables["panels"]["length"])
+
+
+def test_utilisations_are_shares(cache):
+    res = linesim.run("envisaged", hours=0.4, seed=1, cache=cache, report=False, warmup=0.1)
+    k = res.kpis
+    assert k["utilisation"]
+    for comp, u in k["utilisation"].items():
+        assert 0.0 <= u <= 1.0 + 1e-9, comp
+    for comp, shares in k["state_shares"].items():
+        assert sum(shares.values()) == pytest.approx(1.0, abs=1e-6), comp
+    assert k["throughput"]["panels_per_hour"] > 0
+    assert k["lead_time"]["p50"] <= k["lead_time"]["p95"]
+
+
+@pytest.mark.parametrize("slow, expected", [
+    ({"scanner__cycle": 120.0}, "scanner"),
+    ({"lines__0__stations__1__t_turn": 400.0}, "turner1"),
+])
+def test_slow_station_is_the_bottleneck(cache, slow, expected):
+    res = linesim.run(layout(**slow), hours=0.6, seed=2, cache=cache, report=False, warmup=0.1)
+    assert res.kpis["bottleneck"]["component"].endswith(expected)
+
+
+def test_more_lines_more_throughput(cache):
+    one = linesim.run(layout(lines__0__count=1), hours=0.6, seed=4, cache=cache, report=False,
+                       warmup=0.1)
+    three = linesim.run(layout(), hours=0.6, seed=4, cache=cache, report=False,
+                       warmup=0.1)
+    assert (three.kpis["throughput"]["panels_per_hour"]
+            > 1.8 * one.kpis["throughput"]["panels_per_hour"])
+
+
+BAD = [
+    ("lines:\n  - name: a\n    stations: [{kind: robot, sidee: top}]\n",
+     r"<s>:3: lines\[0\]\.stations\[0\]\.robot\.sidee: unknown key"),
+    ("buffer:\n  capacity: 0\n", r"<s>:2: buffer\.capacity: Input should be greater than or "
+                                r"equal to 1 \(got 0\)"),
+    ("source:\n  kind: file\n", r"source\.kind 'file' needs source\.path"),
+    ("scanner: {cycle: fast}\n", r"<s>:1: scanner\.cycle: Input should be a valid number"),
+    ("lines:\n  - {name: a}\n  - {name: a}\n", r"line names must be unique, repeated: \['a'\]"),
+    ("lines:\n  - stations: [{kind: turner}]\n", r"has no robot"),
+    ("horizon: {hours: null, panels: null}\n", r"horizon needs hours or panels"),
+]
+
+
+@pytest.mark.parametrize("text, message", BAD)
+def test_invalid_layouts_name_path_and_line(text, message):
+    with pytest.raises(ConfigError, match=message):
+        parse_model(text, PlantLayout, name="<s>")
+
+
+def test_warmup_longer_than_horizon_is_an_error():
+    with pytest.raises(ValueError, match=r"warm-up \(0.5 h\) must be shorter than the horizon"):
+        linesim.run("envisaged", hours=0.4, cache=False)
+
+
+def test_invalid_layout_writes_nothing(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("kind: plant\nbuffer: {capacity: -3}\n")
+    out = tmp_path / "out"
+    assert main(["run", str(bad), "--out", str(out), "--quiet"]) == 2
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["prototype", "envisaged", "fig5_3"])
+def test_linesim_run_writes_every_artefact(tmp_path, cache, monkeypatch, name, capsys):
+    monkeypatch.setenv("LINESIM_CACHE", str(cache))
+    out = tmp_path / name
+    args = ["run", name, "--out", str(out), "--quiet"]
+    if name != "fig5_3":
+        args += ["--hours", "0.3", "--warmup", "0.1"]
+    assert main(args) == 0
+    for f in ("results.sqlite", "kpis.json", "report.html", "parquet/events.parquet",
+              "parquet/states.parquet", "report/throughput.png", "report/gantt.png",
+              "report/states.png", "report/buffer.png", "report/lead_times.png",
+              "report/patches.png"):
+        assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    kpis = json.loads((out / "kpis.json").read_text())
+    con = sqlite3.connect(out / "results.sqlite")
+    tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    assert {"panels", "patches", "events", "states", "positioning", "kpis", "run"} <= tables
+    n_patches = con.execute("SELECT COUNT(*) FROM patches").fetchone()[0]
+    assert n_patches >= kpis["throughput"]["patches"]
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out / "parquet" / "states.parquet"),
+        pd.read_sql("SELECT * FROM states", con), check_dtype=False)
+    con.close()
+    html = (out / "report.html").read_text()
+    assert 'src="report/gantt.png"' in html
+    # the report regenerates from the store alone
+    (out / "report.html").unlink()
+    assert main(["report", str(out)]) == 0
+    assert (out / "report.html").is_file()
+    if name != "fig5_3":
+        repo = sqlite3.connect(out / "repository.sqlite")
+        returned = repo.execute("SELECT COUNT(*) FROM programs WHERE returned IS NOT NULL")
+        assert returned.fetchone()[0] > 0
+        repo.close()
