@@ -367,3 +367,31 @@ def test_kernel_status_codes():
     assert plan_kernel(0, 0, 0, 1, 1.0, 1.0, 1.0, np.empty(6), ts) == ERR_BUFFER
     # round-off above a limit (a state sampled from a previous trajectory) is accepted
     assert plan_kernel(0, 1.0 + 1e-13, 0, 1, 1.0, 1.0, 1.0, js, ts) == OK
+
+
+def test_kernels_are_callable_from_compiled_code():
+    """The contract of the control loop: plan and sample inside an njit function."""
+    from numba import njit
+
+    @njit
+    def track(x0, targets, v_max, a_max, j_max, dt, steps):
+        jerks = np.zeros(7)
+        durations = np.zeros(7)
+        x, v, a = x0, 0.0, 0.0
+        status = 0
+        for k in range(steps):
+            if k % 100 == 0:  # re-plan every 100 steps from the current state (4.2.2)
+                status = plan_kernel(x, v, a, targets[k // 100], v_max, a_max, j_max,
+                                     jerks, durations)
+                if status != OK:
+                    return x, v, a, status
+            x, v, a, _ = sample_kernel(x, v, a, jerks, durations, dt)
+            # and re-plan from the sampled state every step: the same trajectory (Bellman)
+            status = plan_kernel(x, v, a, targets[k // 100], v_max, a_max, j_max,
+                                 jerks, durations)
+        return x, v, a, status
+
+    targets = np.array([0.5, -0.2, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3])
+    x, v, a, status = track(0.0, targets, *LIMITS_X, 1e-3, 800)
+    assert status == OK
+    assert abs(x - 0.3) < 1e-9 and abs(v) < 1e-9 and abs(a) < 1e-9

@@ -9,3 +9,8 @@ from linesim, so every layer may read its defaults from here.
 from linesim.config.motion import AxisLimits, RobotLimits
 
 __all__ = ["AxisLimits", "RobotLimits"]
+
+# motion: the thesis examples of 3.3 (Figures 3.10, 3.11, A.1)
+from linesim.config.motion import GeneratorComparison, SevenPhaseExample  # noqa: E402
+
+__all__ += ["GeneratorComparison", "SevenPhaseExample"]

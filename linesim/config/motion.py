@@ -43,3 +43,37 @@ class RobotLimits(Model):
 
     x: AxisLimits = Field(default_factory=_x_default)
     y: AxisLimits = Field(default_factory=_y_default)
+
+
+def _fig_3_10_limits() -> AxisLimits:
+    # Figure 3.10 (and A.1): j_M = 10 m/s^3, a_M = 2 m/s^2, v_M = 1.5 m/s.
+    return AxisLimits(v_max=1.5, a_max=2.0, j_max=10.0)
+
+
+class SevenPhaseExample(Model):
+    """The seven-phase example trajectory of Figure 3.10 / Figure A.1 (3.3.2, A.1)."""
+
+    limits: AxisLimits = Field(default_factory=_fig_3_10_limits)
+    # The thesis does not state the distance of Figure 3.10; 3 m shows all seven phases,
+    # including a cruise (any distance above v_M (v_M / a_M + a_M / j_M) = 1.425 m does).
+    distance: float = Field(3.0, gt=0, description="move distance [m] (assumption)")
+
+
+def _fig_3_11_limits() -> AxisLimits:
+    # Figure 3.11: j_M = 15 m/s^3, a_M = 4 m/s^2, v_M = 3 m/s.
+    return AxisLimits(v_max=3.0, a_max=4.0, j_max=15.0)
+
+
+class GeneratorComparison(Model):
+    """Offline versus online bang-bang generator, Figure 3.11 (3.3.3)."""
+
+    limits: AxisLimits = Field(default_factory=_fig_3_11_limits)
+    t_s: float = Field(0.005, gt=0, description="sample time of the online generator [s]")
+    # 3.3.3: at t = 0 the reference jumps to 5 m, at t_1 = 2.3 s to 6.5 m and "during the
+    # final approach" to 1.5 m.
+    targets: tuple[float, ...] = (5.0, 6.5, 1.5)
+    # The time of the last change is not stated; the text says the acceleration is then
+    # already at -a_M, so by default it is placed a third into the -a_M phase of the
+    # 6.5 m approach (None); a number [s] overrides it.
+    change_times: tuple[float, float | None] = (2.3, None)
+    t_end: float = Field(7.0, gt=0, description="end of the plotted interval [s]")

@@ -439,13 +439,13 @@ def sample_kernel(x0, v0, a0, jerks, durations, t):
     """State ``(x, v, a, j)`` at time ``t`` [s] of the phases ``jerks``, ``durations`` (3.24).
 
     Exact piecewise-polynomial evaluation from the initial state.  Before ``t = 0`` the
-    initial state is held; at and after the end the final state is held with ``j = 0``,
+    initial state is held with ``j = 0``; at and after the end the final state is held with ``j = 0``,
     and ``v``, ``a`` are reported as exactly 0 when the end state is rest up to
     :data:`REST_TOL_V`, :data:`REST_TOL_A`.  Phase boundaries belong to the later phase.
     """
     x, v, a = x0, v0, a0
     if t < 0.0:
-        t = 0.0
+        return x, v, a, 0.0
     n = jerks.shape[0]
     for k in range(n):
         tk = durations[k]
@@ -530,7 +530,8 @@ def sample_many_shape(shape, x0, v0, a0, jerks, durations, t, out):
     for i in range(t.shape[0]):
         ti = t[i]
         if ti < 0.0:
-            ti = 0.0
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = x0, v0, a0, 0.0
+            continue
         if ti >= tc:
             out[i, 0], out[i, 1], out[i, 2], out[i, 3] = xs[n], vs[n], as_[n], 0.0
             continue
