@@ -434,6 +434,22 @@ def _plan(shape, merge, nmax, x0, v0, a0, x_target, v_max, a_max, j_max, jerks, 
     return OK
 
 
+#: At phase boundaries an acceleration below ``ACC_SNAP_ULPS`` ulps of the largest
+#: acceleration so far is round-off of a phase meant to end at ``a = 0``; it is set to 0
+#: exactly, because it would otherwise grow quadratically in position over a long
+#: following cruise (1e-15 m/s^2 over 2000 s is 2e-9 m).
+ACC_SNAP_ULPS = 64.0
+
+
+@njit(cache=True)
+def _snap_acc(a, a_seen):
+    if abs(a) > a_seen:
+        a_seen = abs(a)
+    if abs(a) <= ACC_SNAP_ULPS * _EPS * a_seen:
+        a = 0.0
+    return a, a_seen
+
+
 @njit(cache=True)
 def sample_kernel(x0, v0, a0, jerks, durations, t):
     """State ``(x, v, a, j)`` at time ``t`` [s] of the phases ``jerks``, ``durations`` (3.24).
@@ -447,6 +463,7 @@ def sample_kernel(x0, v0, a0, jerks, durations, t):
     if t < 0.0:
         return x, v, a, 0.0
     n = jerks.shape[0]
+    a_seen = abs(a0)
     for k in range(n):
         tk = durations[k]
         if tk <= 0.0:
@@ -455,6 +472,7 @@ def sample_kernel(x0, v0, a0, jerks, durations, t):
             x, v, a = _step(x, v, a, jerks[k], t)
             return x, v, a, jerks[k]
         x, v, a = _step(x, v, a, jerks[k], tk)
+        a, a_seen = _snap_acc(a, a_seen)
         t -= tk
     if abs(v) <= REST_TOL_V and abs(a) <= REST_TOL_A:
         v = 0.0
@@ -516,11 +534,13 @@ def sample_many_shape(shape, x0, v0, a0, jerks, durations, t, out):
     as_ = np.zeros(n + 1)
     x, v, a = x0, v0, a0
     tc = 0.0
+    a_seen = abs(a0)
     for k in range(n):
         starts[k] = tc
         xs[k], vs[k], as_[k] = x, v, a
         if durations[k] > 0.0:
             x, v, a = _phase(shape, x, v, a, jerks[k], durations[k])
+            a, a_seen = _snap_acc(a, a_seen)
             tc += durations[k]
     starts[n] = tc
     if abs(v) <= REST_TOL_V and abs(a) <= REST_TOL_A:

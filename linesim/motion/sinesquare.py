@@ -86,7 +86,7 @@ class SineSquareTrajectory:
         object.__setattr__(self, "a0", float(self.a0))
         object.__setattr__(self, "jerks", jerks)
         object.__setattr__(self, "durations", durations)
-        object.__setattr__(self, "duration", float(np.sum(durations)))
+        object.__setattr__(self, "duration", sum(durations.tolist()))
 
     @property
     def boundaries(self) -> NDArray[np.float64]:

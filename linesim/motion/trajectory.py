@@ -105,7 +105,22 @@ class Trajectory:
         object.__setattr__(self, "a0", float(self.a0))
         object.__setattr__(self, "jerks", jerks)
         object.__setattr__(self, "durations", durations)
-        object.__setattr__(self, "duration", float(np.sum(durations)))
+        object.__setattr__(self, "duration", sum(durations.tolist()))
+
+    @classmethod
+    def _from_kernel(cls, x0: float, v0: float, a0: float, jerks: NDArray[np.float64],
+                     durations: NDArray[np.float64]) -> Trajectory:
+        """Wrap arrays that :func:`plan_kernel` just filled (owned, valid) without the
+        checks and copies of the public constructor (they cost ~15 us per plan)."""
+        self = object.__new__(cls)
+        jerks.setflags(write=False)
+        durations.setflags(write=False)
+        for name, value in (("x0", float(x0)), ("v0", float(v0)), ("a0", float(a0)),
+                            ("jerks", jerks), ("durations", durations),
+                            # sequential sum: the same end time as the sampling kernel's
+                            ("duration", sum(durations.tolist()))):
+            object.__setattr__(self, name, value)
+        return self
 
     @property
     def boundaries(self) -> NDArray[np.float64]:
@@ -173,7 +188,7 @@ def plan(x0: float, v0: float, a0: float, x_target: float, v_max: float, a_max: 
             f"plan({x0!r}, {v0!r}, {a0!r}, {x_target!r}, v_max={v_max!r}, a_max={a_max!r}, "
             f"j_max={j_max!r}) failed with status {status}: {_STATUS_MESSAGES.get(status)}"
         )
-    return Trajectory(x0, v0, a0, jerks, durations)
+    return Trajectory._from_kernel(x0, v0, a0, jerks, durations)
 
 
 def p2p_trajectory(x0: float, x_target: float, v_max: float, a_max: float,
