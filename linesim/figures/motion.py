@@ -37,8 +37,8 @@ def _seven_phases(tr, limits, title: str, path: Path) -> Path:
         ax.set_ylabel(label)
         ax.grid(False)
     for k in range(7):
-        axes[0].text((b[k] + b[k + 1]) / 2, 1.02, f"P{k + 1}", transform=axes[0].get_xaxis_transform(),
-                     ha="center", va="bottom", fontsize=9)
+        axes[0].text((b[k] + b[k + 1]) / 2, 1.02, f"P{k + 1}", ha="center", va="bottom",
+                     transform=axes[0].get_xaxis_transform(), fontsize=9)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()

@@ -455,8 +455,8 @@ def sample_kernel(x0, v0, a0, jerks, durations, t):
     """State ``(x, v, a, j)`` at time ``t`` [s] of the phases ``jerks``, ``durations`` (3.24).
 
     Exact piecewise-polynomial evaluation from the initial state.  Before ``t = 0`` the
-    initial state is held with ``j = 0``; at and after the end the final state is held with ``j = 0``,
-    and ``v``, ``a`` are reported as exactly 0 when the end state is rest up to
+    initial state is held with ``j = 0``; at and after the end the final state is held with
+    ``j = 0``, and ``v``, ``a`` are reported as exactly 0 when the end state is rest up to
     :data:`REST_TOL_V`, :data:`REST_TOL_A`.  Phase boundaries belong to the later phase.
     """
     x, v, a = x0, v0, a0
