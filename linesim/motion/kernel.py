@@ -112,9 +112,10 @@ SNAP_ULPS = 64.0
 #: 10-40 are needed for full double precision).
 MAX_ITER = 200
 
-#: Accepted distance residual of the root solve, relative to ``1 + |distance|`` [m]; in
-#: practice the residual is a few ulps (the solve runs to a bracket of a few ulps).
-RESIDUAL_TOL = 1e-11
+#: Accepted distance residual of the root solve, relative to the magnitude of the distances
+#: involved (target distance plus the residuals at the bracket ends); in practice the
+#: residual is a few ulps of them, because the solve runs to a bracket of a few ulps.
+RESIDUAL_TOL = 1e-12
 
 _SCRATCH = 12
 
@@ -245,6 +246,8 @@ def _solve(shape, kind, v0, a0, d, lo, hi, a_max, j_max):
         return lo, OK
     if fhi <= 0.0:
         return hi, OK
+    # magnitude of the distances involved, for the round-off level of the residual
+    scale = abs(d) + abs(flo) + abs(fhi)
     side = 0
     width_prev = hi - lo
     for it in range(MAX_ITER):
@@ -279,7 +282,7 @@ def _solve(shape, kind, v0, a0, d, lo, hi, a_max, j_max):
         p, fp = lo, flo
     else:
         p, fp = hi, fhi
-    if abs(fp) > RESIDUAL_TOL * (1.0 + abs(d)):
+    if abs(fp) > RESIDUAL_TOL * scale + 1e-300:
         return p, ERR_NO_CONVERGENCE
     return p, OK
 
