@@ -213,6 +213,8 @@ EDGE_CASES = {
     "push_past_vmax_back": (0.0, 0.9 * V, A, -5.0),
     "push_past_vmax_at_limit": (0.0, V, A, 5.0),
     "push_past_minus_vmax": (0.0, -0.95 * V, -0.9 * A, 0.0),
+    # a0 reaches v_max if braking starts within a few ms
+    "brake_almost_now": (0.0, V - 1.05 * A**2 / (2 * J), A, 5.0),
     # targets 1 um away
     "micro_from_rest": (0.0, 0.0, 0.0, 1e-6),
     "micro_moving": (0.0, 0.01, -0.5, 1e-6),
@@ -262,6 +264,34 @@ def test_away_reverses_first():
     tr = plan(*EDGE_CASES["away"], V, A, J)
     x, v, _, _ = tr.sample(np.linspace(0, tr.duration, 5001))
     assert x.min() < 0 and v.max() > 0
+
+
+BRAKE_NOW = (0.0, V - A**2 / (2 * J), A, 5.0)
+
+
+@pytest.mark.parametrize("state", [BRAKE_NOW, EDGE_CASES["brake_almost_now"]],
+                         ids=["now", "almost_now"])
+def test_brake_now_touches_vmax_without_passing_it(state):
+    x0, v0, a0, xt = state
+    tr = plan(x0, v0, a0, xt, V, A, J)
+    _, v, _, _ = tr.sample(np.linspace(0, tr.duration, 20001))
+    assert v.max() <= V * (1 + 1e-12)
+    assert v.max() == pytest.approx(V, rel=1e-6)  # and cruises at it
+
+
+def test_brake_now_closed_form():
+    """v0 + a0^2 / (2 j) = v_max exactly: -j_max at once for a0 / j_max reaches v_max, then
+    cruise and the symmetric stop.  (Ruckig 0.19 returns 6.48 s here instead of 3.82 s:
+    at this exact boundary its brake test fires on round-off; with 5 % slack, in
+    EDGE_CASES, the two agree.)"""
+    x0, v0, a0, xt = BRAKE_NOW
+    tr = plan(x0, v0, a0, xt, V, A, J)
+    t1 = a0 / J
+    x1 = v0 * t1 + a0 * t1**2 / 2 - J * t1**3 / 6
+    x_stop = _stop_distance(V, A, J)
+    expected = t1 + (xt - x0 - x1 - x_stop) / V + (V / A + A / J)
+    assert tr.duration == pytest.approx(expected, abs=1e-12)
+    assert tr.jerks[0] == -J
 
 
 def test_push_past_vmax_brakes_immediately():
