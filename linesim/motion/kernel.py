@@ -48,8 +48,18 @@ Algorithm (the A_t / V_t / X_t decomposition of 3.3.2, solved exactly)
    parametrised by ``a1`` in ``[a0, 0]`` and solved the same way.  (The thesis's search on
    ``v*`` alone cannot represent these moves; it is an extension needed for time-optimality.)
 5. Phases of equal jerk that follow each other are merged and empty ones dropped, which
-   leaves at most seven phases in every case (the brake only ever merges with a following
-   ``-j_max`` phase).
+   leaves at most seven phases in every case (after a brake, the move either starts with
+   the brake's jerk, which merges, or has at most six phases).
+
+The same planner (:func:`_plan`) builds the sine-square trajectories of A.1
+(:func:`sine_plan_kernel`): their transient phases are half sines of peak jerk ``j_max``,
+whose mean jerk ``2 j_max / pi`` takes the place of ``j_max`` in the velocity sub-problem
+(A.4-A.9) and whose position integral differs; consecutive half sines are not merged.
+
+Numerics: all tolerances are named constants below.  For the thesis's limits and any
+ratio ``a_max / j_max`` up to seconds, targets are hit to 1e-9 m and durations agree with
+Ruckig to 1e-11 s (tests); for absurd ratios (stopping distances of kilometres) the
+position error grows with the travelled distance, as double precision allows.
 """
 
 from __future__ import annotations
@@ -71,9 +81,9 @@ ERR_VELOCITY = -3
 ERR_ACCELERATION = -4
 #: ``jerks`` or ``durations`` has fewer than 7 elements.
 ERR_BUFFER = -5
-#: the root solve did not converge (never observed; kept as a guard).
+#: the root solve did not converge (not observed in 10^6 random cases; kept as a guard).
 ERR_NO_CONVERGENCE = -6
-#: more than seven phases after merging (never observed; kept as a guard).
+#: more phases than the output holds after merging (not observed; kept as a guard).
 ERR_PHASES = -7
 
 #: Number of phases of a trajectory (3.22).
@@ -381,7 +391,7 @@ def _plan(shape, merge, nmax, x0, v0, a0, x_target, v_max, a_max, j_max, jerks, 
 
     # 2. stopping point and direction
     j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max, shape)
-    xs, vs_, as2 = _profile_end(shape, 0.0, v, a, j1, t1, t2, j3, t3)
+    xs, _, _ = _profile_end(shape, 0.0, v, a, j1, t1, t2, j3, t3)
     d = x_target - x
     if abs(d - xs) <= STOP_SNAP + SNAP_ULPS * _EPS * (abs(x_target) + abs(x) + abs(xs)):
         n = _push_profile(js, ts, n, 1.0, j1, t1, t2, j3, t3)
