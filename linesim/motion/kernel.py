@@ -68,6 +68,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 #: Status codes of :func:`plan_kernel` (negative = failure).
 OK = 0
@@ -314,7 +315,8 @@ def _push_profile(js, ts, n, s, j1, t1, t2, j3, t3):
 
 
 @njit(cache=True)
-def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
+def plan_kernel(x0: float, v0: float, a0: float, x_target: float, v_max: float, a_max: float,
+                j_max: float, jerks: NDArray[np.float64], durations: NDArray[np.float64]) -> int:
     """Time-optimal jerk-limited motion from ``(x0, v0, a0)`` to rest at ``x_target``.
 
     Parameters
@@ -333,6 +335,13 @@ def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
     -------
     int
         :data:`OK` or one of the ``ERR_*`` codes of this module.
+
+    Notes
+    -----
+    A state sampled (:func:`sample_kernel`) from a trajectory of this kernel that started
+    within the limits is always accepted again (trajectory updating, 4.2.2): such
+    trajectories never brake past ``v_max``, and round-off above a limit is within
+    :data:`STATE_TOL`.
     """
     if jerks.shape[0] < N_PHASES or durations.shape[0] < N_PHASES:
         return ERR_BUFFER
@@ -464,7 +473,8 @@ def _snap_acc(a, a_seen):
 
 
 @njit(cache=True)
-def sample_kernel(x0, v0, a0, jerks, durations, t):
+def sample_kernel(x0: float, v0: float, a0: float, jerks: NDArray[np.float64],
+                  durations: NDArray[np.float64], t: float) -> tuple[float, float, float, float]:
     """State ``(x, v, a, j)`` at time ``t`` [s] of the phases ``jerks``, ``durations`` (3.24).
 
     Exact piecewise-polynomial evaluation from the initial state.  Before ``t = 0`` the
@@ -508,7 +518,9 @@ N_PHASES_SINE = 8
 
 
 @njit(cache=True)
-def sine_plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
+def sine_plan_kernel(x0: float, v0: float, a0: float, x_target: float, v_max: float,
+                     a_max: float, j_max: float, jerks: NDArray[np.float64],
+                     durations: NDArray[np.float64]) -> int:
     """Sine-square (C3) motion from ``(x0, v0, a0)`` (zero initial jerk) to rest at
     ``x_target`` (A.1): the X_t construction of :func:`plan_kernel` with half-sine jerk
     phases (A.1)-(A.9).  ``jerks`` holds the *peak* jerk of each phase; arrays of length
