@@ -1,16 +1,43 @@
 """Every parameter of linesim, with its default from the thesis and the source of it.
 
 The pydantic models here are the one place where a default lives.  Each area has its
-own module (``motion``, and later ``placement``, ``path``, ``control``, ``plant``...);
-this package re-exports the public models.  ``linesim.config`` imports nothing else
-from linesim, so every layer may read its defaults from here.
+own module (``motion``, ``placement``, ``panels``, ``path``, ``control``, ``robot``,
+``plant``...); this package re-exports the public models.  ``linesim.config`` imports
+nothing else from linesim, so every layer may read its defaults from here.
 """
 
-from linesim.config.motion import AxisLimits, RobotLimits
+from linesim.config.control import ControlParams
+from linesim.config.loader import ConfigError, load_model, parse_model
+from linesim.config.motion import AxisLimits, GeneratorComparison, RobotLimits, SevenPhaseExample
+from linesim.config.path import (
+    AntColonyConfig,
+    LocalSearchConfig,
+    PathConfig,
+    ProgramConfig,
+    RecedingHorizonConfig,
+)
+from linesim.config.panels import PanelGeneratorConfig
+from linesim.config.placement import PlacementConfig
+from linesim.config.robot import RobotConfig
+from linesim.config.scenario import RobotScenario, ScenarioPanel
 
-__all__ = ["AxisLimits", "RobotLimits"]
-
-# motion: the thesis examples of 3.3 (Figures 3.10, 3.11, A.1)
-from linesim.config.motion import GeneratorComparison, SevenPhaseExample  # noqa: E402
-
-__all__ += ["GeneratorComparison", "SevenPhaseExample"]
+__all__ = [
+    "AntColonyConfig",
+    "AxisLimits",
+    "LocalSearchConfig",
+    "PathConfig",
+    "ProgramConfig",
+    "RecedingHorizonConfig",
+    "ConfigError",
+    "ControlParams",
+    "PanelGeneratorConfig",
+    "PlacementConfig",
+    "RobotConfig",
+    "RobotLimits",
+    "RobotScenario",
+    "ScenarioPanel",
+    "load_model",
+    "parse_model",
+    "GeneratorComparison",
+    "SevenPhaseExample",
+]

@@ -1,0 +1,1 @@
+../linesim/layouts/fig5_3.yaml
