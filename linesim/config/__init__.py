@@ -8,7 +8,7 @@ nothing else from linesim, so every layer may read its defaults from here.
 
 from linesim.config.control import ControlParams
 from linesim.config.loader import ConfigError, load_model, parse_model
-from linesim.config.motion import AxisLimits, RobotLimits
+from linesim.config.motion import AxisLimits, GeneratorComparison, RobotLimits, SevenPhaseExample
 from linesim.config.path import (
     AntColonyConfig,
     LocalSearchConfig,
@@ -38,4 +38,6 @@ __all__ = [
     "ScenarioPanel",
     "load_model",
     "parse_model",
+    "GeneratorComparison",
+    "SevenPhaseExample",
 ]

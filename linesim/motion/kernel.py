@@ -48,8 +48,18 @@ Algorithm (the A_t / V_t / X_t decomposition of 3.3.2, solved exactly)
    parametrised by ``a1`` in ``[a0, 0]`` and solved the same way.  (The thesis's search on
    ``v*`` alone cannot represent these moves; it is an extension needed for time-optimality.)
 5. Phases of equal jerk that follow each other are merged and empty ones dropped, which
-   leaves at most seven phases in every case (the brake only ever merges with a following
-   ``-j_max`` phase).
+   leaves at most seven phases in every case (after a brake, the move either starts with
+   the brake's jerk, which merges, or has at most six phases).
+
+The same planner (:func:`_plan`) builds the sine-square trajectories of A.1
+(:func:`sine_plan_kernel`): their transient phases are half sines of peak jerk ``j_max``,
+whose mean jerk ``2 j_max / pi`` takes the place of ``j_max`` in the velocity sub-problem
+(A.4-A.9) and whose position integral differs; consecutive half sines are not merged.
+
+Numerics: all tolerances are named constants below.  For the thesis's limits and any
+ratio ``a_max / j_max`` up to seconds, targets are hit to 1e-9 m and durations agree with
+Ruckig to 1e-11 s (tests); for absurd ratios (stopping distances of kilometres) the
+position error grows with the travelled distance, as double precision allows.
 """
 
 from __future__ import annotations
@@ -58,6 +68,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 #: Status codes of :func:`plan_kernel` (negative = failure).
 OK = 0
@@ -71,9 +82,9 @@ ERR_VELOCITY = -3
 ERR_ACCELERATION = -4
 #: ``jerks`` or ``durations`` has fewer than 7 elements.
 ERR_BUFFER = -5
-#: the root solve did not converge (never observed; kept as a guard).
+#: the root solve did not converge (not observed in 10^6 random cases; kept as a guard).
 ERR_NO_CONVERGENCE = -6
-#: more than seven phases after merging (never observed; kept as a guard).
+#: more phases than the output holds after merging (not observed; kept as a guard).
 ERR_PHASES = -7
 
 #: Number of phases of a trajectory (3.22).
@@ -112,9 +123,10 @@ SNAP_ULPS = 64.0
 #: 10-40 are needed for full double precision).
 MAX_ITER = 200
 
-#: Accepted distance residual of the root solve, relative to ``1 + |distance|`` [m]; in
-#: practice the residual is a few ulps (the solve runs to a bracket of a few ulps).
-RESIDUAL_TOL = 1e-11
+#: Accepted distance residual of the root solve, relative to the magnitude of the distances
+#: involved (target distance plus the residuals at the bracket ends); in practice the
+#: residual is a few ulps of them, because the solve runs to a bracket of a few ulps.
+RESIDUAL_TOL = 1e-12
 
 _SCRATCH = 12
 
@@ -245,6 +257,8 @@ def _solve(shape, kind, v0, a0, d, lo, hi, a_max, j_max):
         return lo, OK
     if fhi <= 0.0:
         return hi, OK
+    # magnitude of the distances involved, for the round-off level of the residual
+    scale = abs(d) + abs(flo) + abs(fhi)
     side = 0
     width_prev = hi - lo
     for it in range(MAX_ITER):
@@ -279,7 +293,7 @@ def _solve(shape, kind, v0, a0, d, lo, hi, a_max, j_max):
         p, fp = lo, flo
     else:
         p, fp = hi, fhi
-    if abs(fp) > RESIDUAL_TOL * (1.0 + abs(d)):
+    if abs(fp) > RESIDUAL_TOL * scale + 1e-300:
         return p, ERR_NO_CONVERGENCE
     return p, OK
 
@@ -301,7 +315,8 @@ def _push_profile(js, ts, n, s, j1, t1, t2, j3, t3):
 
 
 @njit(cache=True)
-def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
+def plan_kernel(x0: float, v0: float, a0: float, x_target: float, v_max: float, a_max: float,
+                j_max: float, jerks: NDArray[np.float64], durations: NDArray[np.float64]) -> int:
     """Time-optimal jerk-limited motion from ``(x0, v0, a0)`` to rest at ``x_target``.
 
     Parameters
@@ -320,6 +335,13 @@ def plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
     -------
     int
         :data:`OK` or one of the ``ERR_*`` codes of this module.
+
+    Notes
+    -----
+    A state sampled (:func:`sample_kernel`) from a trajectory of this kernel that started
+    within the limits is always accepted again (trajectory updating, 4.2.2): such
+    trajectories never brake past ``v_max``, and round-off above a limit is within
+    :data:`STATE_TOL`.
     """
     if jerks.shape[0] < N_PHASES or durations.shape[0] < N_PHASES:
         return ERR_BUFFER
@@ -378,7 +400,7 @@ def _plan(shape, merge, nmax, x0, v0, a0, x_target, v_max, a_max, j_max, jerks, 
 
     # 2. stopping point and direction
     j1, t1, t2, j3, t3 = velocity_profile(v, a, 0.0, a_max, j_max, shape)
-    xs, vs_, as2 = _profile_end(shape, 0.0, v, a, j1, t1, t2, j3, t3)
+    xs, _, _ = _profile_end(shape, 0.0, v, a, j1, t1, t2, j3, t3)
     d = x_target - x
     if abs(d - xs) <= STOP_SNAP + SNAP_ULPS * _EPS * (abs(x_target) + abs(x) + abs(xs)):
         n = _push_profile(js, ts, n, 1.0, j1, t1, t2, j3, t3)
@@ -434,19 +456,37 @@ def _plan(shape, merge, nmax, x0, v0, a0, x_target, v_max, a_max, j_max, jerks, 
     return OK
 
 
+#: At phase boundaries an acceleration below ``ACC_SNAP_ULPS`` ulps of the largest
+#: acceleration so far is round-off of a phase meant to end at ``a = 0``; it is set to 0
+#: exactly, because it would otherwise grow quadratically in position over a long
+#: following cruise (1e-15 m/s^2 over 2000 s is 2e-9 m).
+ACC_SNAP_ULPS = 64.0
+
+
 @njit(cache=True)
-def sample_kernel(x0, v0, a0, jerks, durations, t):
+def _snap_acc(a, a_seen):
+    if abs(a) > a_seen:
+        a_seen = abs(a)
+    if abs(a) <= ACC_SNAP_ULPS * _EPS * a_seen:
+        a = 0.0
+    return a, a_seen
+
+
+@njit(cache=True)
+def sample_kernel(x0: float, v0: float, a0: float, jerks: NDArray[np.float64],
+                  durations: NDArray[np.float64], t: float) -> tuple[float, float, float, float]:
     """State ``(x, v, a, j)`` at time ``t`` [s] of the phases ``jerks``, ``durations`` (3.24).
 
     Exact piecewise-polynomial evaluation from the initial state.  Before ``t = 0`` the
-    initial state is held; at and after the end the final state is held with ``j = 0``,
-    and ``v``, ``a`` are reported as exactly 0 when the end state is rest up to
+    initial state is held with ``j = 0``; at and after the end the final state is held with
+    ``j = 0``, and ``v``, ``a`` are reported as exactly 0 when the end state is rest up to
     :data:`REST_TOL_V`, :data:`REST_TOL_A`.  Phase boundaries belong to the later phase.
     """
     x, v, a = x0, v0, a0
     if t < 0.0:
-        t = 0.0
+        return x, v, a, 0.0
     n = jerks.shape[0]
+    a_seen = abs(a0)
     for k in range(n):
         tk = durations[k]
         if tk <= 0.0:
@@ -455,6 +495,7 @@ def sample_kernel(x0, v0, a0, jerks, durations, t):
             x, v, a = _step(x, v, a, jerks[k], t)
             return x, v, a, jerks[k]
         x, v, a = _step(x, v, a, jerks[k], tk)
+        a, a_seen = _snap_acc(a, a_seen)
         t -= tk
     if abs(v) <= REST_TOL_V and abs(a) <= REST_TOL_A:
         v = 0.0
@@ -477,7 +518,9 @@ N_PHASES_SINE = 8
 
 
 @njit(cache=True)
-def sine_plan_kernel(x0, v0, a0, x_target, v_max, a_max, j_max, jerks, durations):
+def sine_plan_kernel(x0: float, v0: float, a0: float, x_target: float, v_max: float,
+                     a_max: float, j_max: float, jerks: NDArray[np.float64],
+                     durations: NDArray[np.float64]) -> int:
     """Sine-square (C3) motion from ``(x0, v0, a0)`` (zero initial jerk) to rest at
     ``x_target`` (A.1): the X_t construction of :func:`plan_kernel` with half-sine jerk
     phases (A.1)-(A.9).  ``jerks`` holds the *peak* jerk of each phase; arrays of length
@@ -516,11 +559,13 @@ def sample_many_shape(shape, x0, v0, a0, jerks, durations, t, out):
     as_ = np.zeros(n + 1)
     x, v, a = x0, v0, a0
     tc = 0.0
+    a_seen = abs(a0)
     for k in range(n):
         starts[k] = tc
         xs[k], vs[k], as_[k] = x, v, a
         if durations[k] > 0.0:
             x, v, a = _phase(shape, x, v, a, jerks[k], durations[k])
+            a, a_seen = _snap_acc(a, a_seen)
             tc += durations[k]
     starts[n] = tc
     if abs(v) <= REST_TOL_V and abs(a) <= REST_TOL_A:
@@ -530,7 +575,8 @@ def sample_many_shape(shape, x0, v0, a0, jerks, durations, t, out):
     for i in range(t.shape[0]):
         ti = t[i]
         if ti < 0.0:
-            ti = 0.0
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = x0, v0, a0, 0.0
+            continue
         if ti >= tc:
             out[i, 0], out[i, 1], out[i, 2], out[i, 3] = xs[n], vs[n], as_[n], 0.0
             continue
