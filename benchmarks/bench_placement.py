@@ -133,10 +133,9 @@ def main() -> None:
     nv, rc, hc, rf, hf, tr, th = (a[:, i] for i in range(7))
     print(f"== placement per defect: {len(a)} defects of {args.panels} panels (after the "
           f"sanity check), vertices {int(nv.min())}..{int(nv.max())}")
-    print(f"reduce (default): median {np.median(tr) * 1e3:.3f} ms, p90 {pct(tr, 90) * 1e3:.3f} ms,"
-          f" max {tr.max() * 1e3:.1f} ms")
-    print(f"hex (thesis):     median {np.median(th) * 1e3:.3f} ms, p90 {pct(th, 90) * 1e3:.3f} ms,"
-          f" max {th.max() * 1e3:.1f} ms")
+    for name, t in (("reduce (default)", tr), ("hex (thesis)    ", th)):
+        print(f"{name}: median {np.median(t) * 1e3:.3f} ms, p90 {pct(t, 90) * 1e3:.3f} ms, "
+              f"mean {t.mean() * 1e3:.3f} ms, max {t.max() * 1e3:.1f} ms")
     multi = (a[:, 7] > 1) & (nv <= 50)
     print(f"multi-patch defects <= 50 vertices: {int(multi.sum())}; reduce median "
           f"{np.median(tr[multi]) * 1e3:.2f} ms p90 {pct(tr[multi], 90) * 1e3:.2f} ms; "

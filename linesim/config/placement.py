@@ -82,7 +82,7 @@ class PlacementConfig(Model):
     # 3.1.3: "the algorithm can be terminated any time".  None: no limit.
     time_budget: float | None = Field(None, gt=0, description="time budget per defect [s]")
     #: "reduce": how many of the best lattice poses are tried for dropping circles.
-    reduce_candidates: int = Field(6, ge=1, le=10000)
+    reduce_candidates: int = Field(2, ge=1, le=10000)
     #: "reduce": iterations of the continuous refinement (k-centre descent) per start, how
     #: many starts (a lattice solution minus one of its least useful patches) per level, and
     #: the spacing of the defect's sample points [m].

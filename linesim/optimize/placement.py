@@ -149,6 +149,29 @@ def _pair_distances(centers: np.ndarray) -> np.ndarray:
     return np.hypot(*(centers[i] - centers[j]).T)
 
 
+class _WoodArea:
+    """Area [m^2] of geometries on solid wood: inside the outline, outside the defect.
+
+    ``area(X & outline) - area(X & defect & outline)``: two cheap intersections instead of
+    one with the holed polygon ``outline - defect``, and none with the outline for the
+    geometries that it contains (most patches).
+    """
+
+    def __init__(self, defect: Polygon, outline: Polygon) -> None:
+        self.outline = outline
+        shapely.prepare(outline)
+        inside = outline.contains(defect)
+        self.defect = defect if inside else shapely.intersection(defect, outline)
+
+    def area(self, geoms: np.ndarray) -> np.ndarray:
+        geoms = np.asarray(geoms, dtype=object)
+        a = shapely.area(geoms)
+        cut = ~shapely.contains(self.outline, geoms)
+        if cut.any():
+            a[cut] = shapely.area(shapely.intersection(geoms[cut], self.outline))
+        return a - shapely.area(shapely.intersection(geoms, self.defect))
+
+
 def check_constraints(
     centers: np.ndarray,
     defect: Polygon,
@@ -156,7 +179,7 @@ def check_constraints(
     cfg: PlacementConfig,
     *,
     phase: float = 0.0,
-    wood: Polygon | None = None,
+    wood: _WoodArea | None = None,
 ) -> tuple[bool, str | None, np.ndarray]:
     """Check the constraints (3.1b) of a patch set; returns ``(ok, reason, solid_fractions)``.
 
@@ -190,8 +213,8 @@ def check_constraints(
     circles = circle_polygons(centers, r, phase)
     area = shapely.area(circles)
     if wood is None:
-        wood = shapely.difference(outline, defect)
-    on_wood = shapely.intersection(circles, wood)
+        wood = _WoodArea(defect, outline)
+    solid_area = wood.area(circles)
     if n > 1 and cfg.min_solid_fraction > 0:
         # A patch whose six lattice neighbours are all patches has no solid wood left: the
         # parts of its circle outside its hexagon lie inside the neighbours' circles.
@@ -200,7 +223,6 @@ def check_constraints(
         if (near.sum(axis=1) >= 6).any():
             k = int(np.flatnonzero(near.sum(axis=1) >= 6)[0])
             return False, f"patch {k} is surrounded by patches (no solid wood)", np.zeros(n)
-    solid_area = shapely.area(on_wood)
     if n > 1:
         i, j = np.triu_indices(n, 1)
         close = np.hypot(*(centers[i] - centers[j]).T) < 2 * r
@@ -210,9 +232,7 @@ def check_constraints(
             # point lies in three circles except the lattice triple points (the smallest
             # circle around three such centres has radius >= R), so the lenses of one
             # patch with its neighbours are disjoint and can be subtracted one by one.
-            lens_wood = shapely.area(
-                shapely.intersection(shapely.intersection(circles[i], circles[j]), wood)
-            )
+            lens_wood = wood.area(shapely.intersection(circles[i], circles[j]))
             solid_area = (
                 solid_area
                 - np.bincount(i, lens_wood, minlength=n)
@@ -222,7 +242,7 @@ def check_constraints(
             others = np.array(
                 [shapely.union_all(np.delete(circles, q)) for q in range(n)], dtype=object
             )
-            solid_area = shapely.area(shapely.difference(on_wood, others))
+            solid_area = wood.area(shapely.difference(circles, others))
     solid = np.maximum(solid_area, 0.0) / area
     if n and solid.min() < cfg.min_solid_fraction:
         k = int(np.argmin(solid))
@@ -368,7 +388,7 @@ class _Best:
 
 def _best_lattice(
     s: _Search, defect: Polygon, outline: Polygon, cfg: PlacementConfig, deadline: float | None,
-    wood: Polygon,
+    wood: _WoodArea,
 ) -> tuple[_Best, bool, list[tuple[int, int, int]]]:
     """Fewest-hexagon pose that meets the constraints (Algorithm 1 lines 40-47).
 
@@ -460,15 +480,13 @@ def _drop_redundant(
 
 
 def _sample_points(defect: Polygon, spacing: float) -> np.ndarray:
-    """The defect's vertices, points along its edges ``spacing`` apart and an interior grid
-    twice as coarse (the exact shapely check decides; the samples only guide the search)."""
+    """The defect's boundary: its vertices and points along its edges ``spacing`` apart.
+
+    Circles that cover the boundary of a simply connected defect cover all of it unless
+    their union has a hole inside; the exact shapely check that follows decides.
+    """
     seg = shapely.segmentize(defect.exterior, spacing)
-    x0, y0, x1, y1 = defect.bounds
-    h = 2 * spacing
-    gx, gy = np.meshgrid(np.arange(x0 + h / 2, x1, h), np.arange(y0 + h / 2, y1, h))
-    gx, gy = gx.ravel(), gy.ravel()
-    inside = shapely.contains_xy(defect, gx, gy)
-    return np.vstack([shapely.get_coordinates(seg)[:-1], np.c_[gx[inside], gy[inside]]])
+    return shapely.get_coordinates(seg)[:-1]
 
 
 def _min_distance(cfg: PlacementConfig) -> float:
@@ -609,7 +627,7 @@ def place_patches(
         raise ValueError(f"outline must be a non-empty shapely Polygon, got {outline!r}")
     deadline = None if cfg.time_budget is None else t0 + cfg.time_budget
     r = cfg.radius
-    wood = shapely.difference(outline, defect)
+    wood = _WoodArea(defect, outline)
 
     if cfg.method == "reduce":
         # 3.1: ~85 % of the defects fit one patch.  Exact test: minimum enclosing circle.
