@@ -29,7 +29,7 @@ from shapely.geometry import Polygon
 
 from linesim.config import PlacementConfig
 from linesim.optimize import place_patches, sanity_check
-from linesim.optimize.placement import _best_lattice, _search
+from linesim.optimize.placement import _best_lattice, _search, _WoodArea
 from linesim.panels import generate_panels, rectangle_outline
 from linesim.panels.generate import PanelGenerator
 
@@ -49,8 +49,7 @@ def timed(f, *a, **k):
 def search_only(defect: Polygon, outline: Polygon, cfg: PlacementConfig):
     """The full lattice search with the constraint screening (the thesis's work, 3.1.2)."""
     s = _search(defect, cfg, None)
-    wood = shapely.difference(outline, defect)
-    return _best_lattice(s, defect, outline, cfg, None, wood)
+    return _best_lattice(s, defect, outline, cfg, None, _WoodArea(defect, outline))
 
 
 def thesis_loop(defect: Polygon, cfg: PlacementConfig, n_rot: int = 1) -> tuple[float, int]:
@@ -107,6 +106,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--panels", type=int, default=40)
     ap.add_argument("--quick", action="store_true", help="fewer repeats and factors")
+    ap.add_argument("--plot", help="write the Figure 3.4 reproduction to this PNG")
     args = ap.parse_args()
     rng = np.random.default_rng(2024)
     cfg = PlacementConfig()
@@ -227,6 +227,7 @@ def main() -> None:
                 break
         exp[name] = d
     thesis_fit = np.array([0.0025, 0.1479, 0.0028])
+    curves = {}
     for name, d in exp.items():
         n0 = len(d.exterior.coords) - 1
         times = []
@@ -246,9 +247,33 @@ def main() -> None:
             th_norm = thesis_fit @ [f * f, f, 1]
             print(f"  F = {f:5d} ({n0 * f:6d} vertices): {ti * 1e3:9.2f} ms, t_F/t_D = "
                   f"{ti / t[0]:8.2f}  (thesis fit (3.4) as printed: {th_norm:8.2f})")
+        curves[name] = (F, t / t[0], slope)
         print(f"  fitted growth exponent (log-log, F >= 10): {slope:.2f}; quadratic fit "
               f"c2 = {c[0]:.2e}, c1 = {c[1]:.3f}, c0 = {c[2]:.3f} (thesis: 0.0025, 0.1479, "
               "0.0028)")
+
+
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6, 4.2))
+        for (name, (F, tn, slope)), mk in zip(curves.items(), "os", strict=True):
+            ax.loglog(F, tn, mk + "-", label=f"linesim, {name}: exponent {slope:.2f}")
+        Fx = np.logspace(0, 3, 50)
+        ax.loglog(Fx, thesis_fit @ [Fx**2, Fx, np.ones_like(Fx)], "k--",
+                  label="thesis fit (3.4): quadratic")
+        ax.loglog(Fx, Fx, ":", color="gray", label="linear")
+        ax.set_xlabel("normalised problem size $F = n_{D_F} / n_D$")
+        ax.set_ylabel("normalised computation time $t_{D_F} / t_D$")
+        ax.set_title("Figure 3.4: placement time vs vertex count", fontsize=10)
+        ax.legend(fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=120)
+        print(f"wrote {args.plot}")
 
 
 if __name__ == "__main__":

@@ -109,7 +109,9 @@ class PanelGenerator:
         centre = np.array(shapely.minimum_bounding_circle(poly).centroid.coords[0])
         return Polygon((xy - centre) * scale)
 
-    def _place(self, shape: Polygon, outline: Polygon, length: float, width: float):
+    def _place(
+        self, shape: Polygon, outline: Polygon, length: float, width: float
+    ) -> Polygon | None:
         """Shift ``shape`` to a random spot inside ``outline`` (None after 50 misses)."""
         x0, y0, x1, y1 = shape.bounds
         m = self.cfg.edge_margin
