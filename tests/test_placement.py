@@ -229,6 +229,22 @@ def test_time_budget_stops_early_and_returns_a_covering():
     assert full.count <= p.count
 
 
+def test_time_budget_with_the_default_method():
+    d = defect(np.random.default_rng(13), 2.2)
+    p = place_patches(d, OUTLINE, time_budget=1e-9)
+    assert p.method == "reduce" and p.stopped_early and p.evaluated == 26 * 30
+    assert p.covered and p.count <= p.lattice_count
+
+
+def test_place_side_is_place_patches_per_defect():
+    from linesim.optimize.placement import place_side
+
+    rng = np.random.default_rng(14)
+    ds = [defect(rng, s, at=(0.3 + 0.2 * i, 0.25)) for i, s in enumerate((0.5, 1.5, 2.0))]
+    out = place_side(ds, OUTLINE)
+    assert [p.count for p in out] == [place_patches(d, OUTLINE).count for d in ds]
+
+
 def test_placement_is_a_frozen_dataclass():
     p = place_patches(shapely.Point(1, 0.2).buffer(0.005), OUTLINE)
     with pytest.raises(AttributeError):
@@ -242,6 +258,9 @@ def test_bad_inputs_are_named():
         place_patches(holed, OUTLINE)
     with pytest.raises(ValueError, match=r"positive area"):
         place_patches(Polygon(), OUTLINE)
+    bowtie = Polygon([(1.0, 0.1), (1.02, 0.12), (1.02, 0.1), (1.0, 0.12)])
+    with pytest.raises(ValueError, match=r"defect polygon is invalid: Self-intersection"):
+        place_patches(bowtie, OUTLINE)
     with pytest.raises(ValueError, match=r"radius"):
         place_patches(ring, OUTLINE, radius=-1.0)
     with pytest.raises(ValueError, match=r"method"):

@@ -47,7 +47,14 @@ from shapely.geometry import Polygon
 from linesim.config.placement import LATTICE_OVERLAP_FRACTION, PlacementConfig
 from linesim.optimize import _placement_kernels as _k
 
-__all__ = ["Placement", "place_patches", "lattice_counts", "lattice_centers", "check_constraints"]
+__all__ = [
+    "Placement",
+    "place_patches",
+    "place_side",
+    "lattice_counts",
+    "lattice_centers",
+    "check_constraints",
+]
 
 #: Vertices of the inscribed polygon that stands for a patch circle in exact checks (a
 #: multiple of 6 so that it contains the hexagon of its lattice pose).  Its area is
@@ -567,6 +574,11 @@ def _refine(
 def _validate_defect(defect: Polygon) -> None:
     if not isinstance(defect, Polygon):
         raise ValueError(f"defect must be a shapely Polygon, got {type(defect).__name__}")
+    if not defect.is_empty and not defect.is_valid:
+        raise ValueError(
+            f"defect polygon is invalid: {shapely.is_valid_reason(defect)}; expected a simple "
+            "contour (see linesim.panels.io for reading and repairing scanner data)"
+        )
     if defect.is_empty or defect.area <= 0:
         raise ValueError(f"defect must have positive area, got {defect.area!r} m^2")
     if len(defect.interiors):
@@ -576,6 +588,7 @@ def _validate_defect(defect: Polygon) -> None:
     xy = shapely.get_coordinates(defect)
     if not np.isfinite(xy).all():
         raise ValueError("defect has non-finite vertex coordinates (NaN or inf)")
+
 
 
 def place_patches(

@@ -88,7 +88,7 @@ class PanelGenerator:
 
     # -- one defect ------------------------------------------------------------------------
     def size_class(self) -> str:
-        """"single", "few" or "big" with the configured shares."""
+        """The size class of the next defect: "single", "few" or "big" (configured shares)."""
         u = self.rng.random()
         if u < self.cfg.single_share:
             return "single"
