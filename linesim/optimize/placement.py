@@ -14,7 +14,9 @@ Two methods, selectable for comparison on the same defects:
     on that grid (3.1.2), and anytime: with a time budget it returns the best found so far
     (3.1.3).  Instead of the thesis's intersection/difference loop over hexagons, every pose's
     count comes from one vectorised pass per rotation (see ``_placement_kernels``); it is the
-    same count, exactly.
+    same count, exactly.  Each pose is evaluated on its own, so the thesis's "smooth"
+    moveList order (needed there to reuse the previous covering) does not matter here, and
+    the tessellation is unbounded (the thesis's 11 x 11 hexagons limit the defect size).
 ``"reduce"`` (default, beyond the thesis)
     First the exact one-circle test (the defect's minimum enclosing circle has radius <= R)
     settles the ~85 % of defects that one patch covers (3.1).  For the rest the lattice search

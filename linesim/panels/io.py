@@ -242,7 +242,8 @@ def side_from_geojson(
 ) -> tuple[Defect, ...]:
     """Defects of one panel side from a GeoJSON FeatureCollection, validated.
 
-    ``outline`` (panel coordinates) lets the reader reject defects outside the panel.
+    ``outline`` (panel coordinates) lets the reader reject defects outside the panel.  A
+    feature without ``properties.kind`` is a loose dead knot, the most common kind (2.1).
     ``file``, ``panel`` and ``side`` locate errors (``panel`` and ``side`` default to the
     collection's own members).
     """
