@@ -261,6 +261,7 @@ def test_bad_defect_names_file_panel_side_defect(tmp_path, case):
     with pytest.raises(PanelDataError, match=match) as info:
         read_jsonl(path)
     e = info.value
+    assert isinstance(e, ValueError)
     assert (e.file, e.panel, e.side, e.defect, e.line) == (path, "P7", "top", "d1", 2)
     assert str(e).startswith(f"file {path} line 2, panel P7, side top, defect d1: ")
 
