@@ -60,10 +60,12 @@ class PanelGeneratorConfig(Model):
     # 3.1: "approximately 85% of all wood defects [are patched] using merely one patch ...
     # Some defects are even too big for patching".  The size class of a defect: one patch
     # (minimum enclosing radius in single_radius x R), a few patches (few_radius x R), or too
-    # big (big_radius x R).  ASSUMPTION: 2 % too big, the rest "a few".
+    # big (big_radius x R).  ASSUMPTION: 0.3 % of defects too big, the rest "a few".  A panel
+    # carries ~12 defects on its two sides, so this rejects ~4 % of panels; a per-defect 2 %
+    # (our first choice) rejected a quarter of all panels, which no plant would run with.
     patch_radius: float = Field(PATCH_RADIUS, gt=0)
     single_share: float = Field(0.85, ge=0, le=1)
-    big_share: float = Field(0.02, ge=0, le=1)
+    big_share: float = Field(0.003, ge=0, le=1)
     single_radius: tuple[float, float] = (0.3, 0.95)
     few_radius: tuple[float, float] = (1.05, 2.2)
     big_radius: tuple[float, float] = (3.5, 6.0)

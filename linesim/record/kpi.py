@@ -6,6 +6,7 @@ Every KPI covers the window ``[warmup, end]``: events before the warm-up are exc
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -18,6 +19,22 @@ BUSY_STATES = {
     "turner": {"turning"},
     "flow": {"working"},
 }
+
+
+_REASONS = (
+    (re.compile(r"more than max_patches"), "a defect needs more patches than max_patches"),
+    (re.compile(r"no pose of the grid meets the constraints"),
+     "no patch placement meets the constraints"),
+    (re.compile(r"shorter than 2 x_ho"), "panel shorter than 2 x_ho"),
+)
+
+
+def reason_category(reason: str) -> str:
+    """The kind of a divert/reject reason, without the panel- and defect-specific parts."""
+    for pattern, category in _REASONS:
+        if pattern.search(reason):
+            return category
+    return re.sub(r"'[^']*'|\d+(\.\d+)?", "…", reason)
 
 
 def _kind(component: str) -> str:
@@ -134,8 +151,10 @@ def compute_kpis(tables: dict[str, pd.DataFrame], *, end: float, warmup: float =
     fates = panels["fate"].value_counts().to_dict()
     kpi["panels"] = {k: int(v) for k, v in sorted(fates.items())}
     rej = panels[panels["fate"].isin(["reject", "rework"])]
+    cats = rej["reason"].fillna("").map(reason_category)
     kpi["rejects_by_reason"] = {
-        f"{f}: {r}": int(n) for (f, r), n in rej.groupby(["fate", "reason"]).size().items()
+        f"{f}: {r}": int(n)
+        for (f, r), n in rej.assign(cat=cats).groupby(["fate", "cat"]).size().items()
     }
     ev = tables["events"]
     misses = ev[ev["event"] == "deadline_miss"]
