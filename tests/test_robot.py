@@ -258,3 +258,23 @@ def test_duplicate_panel_ids_rejected():
     text = "panels:\n  - {id: a, length: 1}\n  - {id: a, length: 2}\n"
     with pytest.raises(ConfigError, match="repeated: \\['a'\\]"):
         parse_model(text, RobotScenario)
+
+
+@pytest.mark.parametrize("fidelity, examples", [("kinematic", 15), ("dynamic", 4)])
+def test_invariants_with_the_control_sub_simulation(fidelity, examples):
+    """The same invariants with every action through linesim.control.simulate_positioning."""
+
+    @settings(max_examples=examples, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(jobs=panel_jobs(), seed=st.integers(0, 1000))
+    def check(jobs, seed):
+        cfg = RobotConfig(fidelity=fidelity)
+        run = simulate_robot(jobs, cfg=cfg, seed=seed)
+        check_invariants(jobs, run, cfg)
+        pos = run.frames()["positioning"]
+        # the sub-simulation confirms every action within 1 mm (4.2.2)
+        assert (pos["error_x"].abs() <= 1e-3).all() and (pos["error_y"].abs() <= 1e-3).all()
+        if fidelity == "dynamic":
+            assert (pos["updates"] >= 0).all()
+
+    check()

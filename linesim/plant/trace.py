@@ -12,7 +12,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from linesim.config import RobotConfig, RobotLimits
-from linesim.motion import p2p_phases
+from linesim.motion import p2p_trajectory
 from linesim.plant.kinematics import conveyor_position
 
 #: A panel edge within this distance [m] of a barrier or a field-of-view edge counts as
@@ -25,21 +25,7 @@ def _p2p_distance(t: NDArray, d: float, v: float, a: float, j: float) -> NDArray
     """Distance covered at ``t`` by the rest-to-rest move over ``d`` (3.36 - 3.38)."""
     if d == 0.0:
         return np.zeros_like(t)
-    tj, ta, tv = (float(np.asarray(q)) for q in p2p_phases(abs(d), v, a, j))
-    jerks = [j, 0.0, -j, 0.0, -j, 0.0, j]
-    durs = [tj / 2, ta, tj / 2, tv, tj / 2, ta, tj / 2]
-    x = np.zeros_like(t)
-    x0 = v0 = a0 = 0.0
-    t0 = 0.0
-    for jj, T in zip(jerks, durs, strict=True):
-        tau = np.clip(t - t0, 0.0, T)
-        inside = (t >= t0)
-        seg = x0 + v0 * tau + a0 * tau**2 / 2 + jj * tau**3 / 6
-        x = np.where(inside, seg, x)
-        x0, v0, a0 = (x0 + v0 * T + a0 * T**2 / 2 + jj * T**3 / 6,
-                      v0 + a0 * T + jj * T**2 / 2, a0 + jj * T)
-        t0 += T
-    return np.sign(d) * np.minimum(x, abs(d))
+    return p2p_trajectory(0.0, d, v, a, j).sample(t)[0]
 
 
 def panel_positions(motion: pd.DataFrame, panel: str, t: NDArray, *,
