@@ -83,7 +83,7 @@ class RunResult:
 
 def make_panels(layout: PlantLayout, n: int, seed: int):
     """The panels of the inbound storage: synthetic (seeded) or read from the layout's file."""
-    from linesim.panels import generate_panels, read_jsonl
+    from linesim.panels import PanelStream, read_jsonl
 
     src = layout.source
     if src.kind == "file":
@@ -94,7 +94,7 @@ def make_panels(layout: PlantLayout, n: int, seed: int):
             return [read_geojson(path)]
         return read_jsonl(path)
     rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
-    return generate_panels(n, rng, src.generator)
+    return PanelStream(n, rng, src.generator)
 
 
 def _panel_count(layout: PlantLayout, hours: float | None, panels: int | None) -> int:
@@ -182,8 +182,7 @@ def run(
 
     n = _panel_count(layout, hz.hours, hz.panels)
     plist = make_panels(layout, n, layout.seed)
-    rng = np.random.default_rng(np.random.SeedSequence(layout.seed).spawn(3)[2])
-    corrupt = {p.id for p in plist if rng.random() < layout.source.corrupt_share}
+    corrupt: set[str] = set()  # drawn by the plant as panels arrive (source.corrupt_share)
     sides = sorted({st.side for ln in layout.lines for st in ln.stations
                     if getattr(st, "kind", "") == "robot"})
     cache_obj = None
@@ -235,7 +234,8 @@ def _simulate(layout, plist, provider, corrupt, out, check, report_cb, source, r
     repository.close()
     tables = plant.log.frames()
     scanned = {st.panel.id for st in plant.states.values() if st.scanned is not None}
-    tables["defects"] = _defects_table([p for p in plist if p.id in scanned])
+    tables["defects"] = _defects_table([st.panel for st in plant.states.values()
+                                        if st.panel.id in scanned])
     tables["programs"] = _programs_table(
         {k: c for k, c in provider.ready.items() if k[0] in scanned})
     kpis = compute_kpis(tables, end=plant.end, warmup=hz.warmup * 3600.0)
@@ -293,7 +293,7 @@ def _programs_table(programs) -> pd.DataFrame:
     for (pid, side), c in sorted(programs.items()):
         pr = c.program
         rows.append((pid, side, pr.accepted, pr.reason, pr.n_patches, pr.duration, pr.method,
-                     c.wall_time, pr.to_json()))
+                     c.wall_time, c.to_json()))
     return pd.DataFrame(rows, columns=["panel", "side", "accepted", "reason", "n_patches",
                                        "predicted_duration", "method", "wall_time", "program"])
 

@@ -8,7 +8,7 @@ from linesim.panels.model import (
     SideName,
     rectangle_outline,
 )
-from linesim.panels.generate import PanelGenerator, generate_panels  # noqa: E402
+from linesim.panels.generate import PanelGenerator, PanelStream, generate_panels  # noqa: E402
 from linesim.panels.io import (  # noqa: E402
     PanelDataError,
     PanelDataWarning,
@@ -23,6 +23,7 @@ from linesim.panels.io import (  # noqa: E402
 __all__ = ["SIDES", "Defect", "DefectKind", "Panel", "SideName", "rectangle_outline"]
 __all__ += [
     "PanelGenerator",
+    "PanelStream",
     "generate_panels",
     "PanelDataError",
     "PanelDataWarning",

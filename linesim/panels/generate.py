@@ -11,6 +11,8 @@ duplicate detection (3.1.4).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import math
 
 import numpy as np
@@ -198,3 +200,37 @@ def generate_panels(
         raise ValueError(f"number of panels n must be >= 0, got {n}")
     gen = PanelGenerator(rng, params)
     return [gen.panel(f"P{start + i:06d}") for i in range(n)]
+
+
+class PanelStream(Sequence):
+    """``n`` synthetic panels made on demand, in order: the same panels as
+    ``generate_panels(n, rng, params)``, but panel ``i`` is generated only when someone asks
+    for it (a plant run that stops after an hour does not make a shift's stock)."""
+
+    def __init__(self, n: int, rng: np.random.Generator,
+                 params: PanelGeneratorConfig | None = None, *, start: int = 0) -> None:
+        if n < 0:
+            raise ValueError(f"number of panels n must be >= 0, got {n}")
+        self._gen = PanelGenerator(rng, params)
+        self._n = n
+        self._start = start
+        self._made: list[Panel] = []
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def generated(self) -> int:
+        """How many panels have been generated so far."""
+        return len(self._made)
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(self._n))]
+        if i < 0:
+            i += self._n
+        if not 0 <= i < self._n:
+            raise IndexError(f"panel index {i} out of range (0..{self._n - 1})")
+        while len(self._made) <= i:
+            self._made.append(self._gen.panel(f"P{self._start + len(self._made):06d}"))
+        return self._made[i]

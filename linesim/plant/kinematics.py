@@ -11,13 +11,16 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+#: Rise times [s] below this count as an ideal velocity step (no ramp).
+MIN_RISE_TIME = 1e-9
+
 
 def conveyor_duration(distance: float, v: float, rise_time: float) -> float:
     """Time [s] to move ``|distance|`` [m] from rest to rest at velocity ``v`` [m/s]."""
     d = abs(distance)
     if d == 0.0:
         return 0.0
-    if rise_time <= 0.0:
+    if rise_time <= MIN_RISE_TIME:
         return d / v
     acc = v / rise_time
     if d >= v * rise_time:  # reaches v: ramp up and down cover v * T together
@@ -34,7 +37,7 @@ def conveyor_position(t: ArrayLike, distance: float, v: float, rise_time: float)
     if d == 0.0:
         return np.zeros_like(t)
     tc = np.clip(t, 0.0, total)
-    if rise_time <= 0.0:
+    if rise_time <= MIN_RISE_TIME:
         return sgn * v * tc
     acc = v / rise_time
     if d >= v * rise_time:
@@ -51,17 +54,17 @@ def conveyor_position(t: ArrayLike, distance: float, v: float, rise_time: float)
 
 
 def conveyor_time_at(s: float, distance: float, v: float, rise_time: float) -> float:
-    """Time at which the move of :func:`conveyor_duration` has covered ``s`` of ``distance``."""
+    """Time at which the move of :func:`conveyor_duration` has covered ``s`` of ``distance``
+    (the inverse of :func:`conveyor_position`, in closed form)."""
     d = abs(distance)
     s = min(max(s, 0.0), d)
     total = conveyor_duration(d, v, rise_time)
-    if s == d:
-        return total
-    lo, hi = 0.0, total
-    for _ in range(80):  # bisection on a monotone profile: exact to ~1e-20 s relative
-        mid = 0.5 * (lo + hi)
-        if abs(float(conveyor_position(mid, d, v, rise_time))) < s:
-            lo = mid
-        else:
-            hi = mid
-    return hi
+    if rise_time <= MIN_RISE_TIME:
+        return s / v
+    acc = v / rise_time
+    ramp_s = min(v * rise_time / 2.0, d / 2.0)  # distance covered while speeding up
+    if s <= ramp_s:
+        return math.sqrt(2.0 * s / acc)
+    if s >= d - ramp_s:
+        return total - math.sqrt(max(2.0 * (d - s) / acc, 0.0))
+    return rise_time + (s - ramp_s) / v

@@ -254,9 +254,11 @@ class Plant:
         self.states: dict[str, PanelState] = {}
         seeds = np.random.SeedSequence(self.seed).spawn(3 + len(layout.lines))
         self.rng_source = np.random.default_rng(seeds[0])
+        self.rng_corrupt = np.random.default_rng(seeds[2])
         self.repository = repository or KnowledgeRepository(None, self.env, layout.repository)
         self.repository.bind(self.env, self.log)
         self.inbound = simpy.Store(self.env)
+        self._taken = self.env.event()  # the scanner took a panel from the inbound storage
         self.lines: list[Line] = []
         names = []
         for k, lc in enumerate(layout.lines):
@@ -269,9 +271,7 @@ class Plant:
         for (name, lc, _), ss in zip(names, line_seeds, strict=True):
             self.lines.append(Line(self, name, lc, np.random.default_rng(ss)))
         self._robot_cfg = layout.lines[0].robot
-        corrupt = corrupt or set()
-        for p in panels:
-            self.states[p.id] = PanelState(p, {}, 0.0, corrupt=p.id in corrupt)
+        self._corrupt = corrupt or set()
         self._programs = programs
         self._panels = panels
         self.env.process(self._source())
@@ -323,19 +323,37 @@ class Plant:
     def _source(self) -> Generator:
         src = self.layout.source
         if src.arrival == "stock":
+            # the inbound storage holds the whole stock; panels are made (generated or read)
+            # only as the scanner takes them, so that a short run does not make a shift's
             for p in self._panels:
-                self.inbound.put(self.states[p.id])
+                yield self.inbound.put(self._enter_inbound(p))
+                yield from self._inbound_wait()
             return
         rate = src.rate / 3600.0
         for p in self._panels:
             yield self.env.timeout(self.rng_source.exponential(1.0 / rate))
-            self.inbound.put(self.states[p.id])
+            self.inbound.put(self._enter_inbound(p))
+
+    def _enter_inbound(self, panel: Panel) -> PanelState:
+        # corrupt scanner data (a fault, issue #8): drawn per panel in arrival order
+        share = self.layout.source.corrupt_share
+        bad = panel.id in self._corrupt or (share > 0 and self.rng_corrupt.random() < share)
+        st = PanelState(panel, {}, 0.0, corrupt=bad)
+        self.states[panel.id] = st
+        return st
+
+    def _inbound_wait(self) -> Generator:
+        """(stock) Wait until the scanner has taken the panel put last."""
+        while self.inbound.items:
+            yield self._taken
 
     def _scanner(self) -> Generator:
         env, cfg = self.env, self.layout.scanner
         while True:
             self.log.state(env.now, "scanner", 0, "starved")
             state: PanelState = yield self.inbound.get()
+            ev, self._taken = self._taken, env.event()
+            ev.succeed()
             self.ledger.entered += 1
             self.ledger.in_process += 1
             self._scanning += 1

@@ -21,6 +21,9 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+import shapely
+
 from linesim.config.plant import OptimizerConfig
 from linesim.optimize import Program, build_program, place_patches, sanity_check
 from linesim.panels import Panel
@@ -30,22 +33,49 @@ from linesim.panels.io import PanelDataError, panel_to_dict
 CACHE_VERSION = 1
 
 
-def program_key(panel: Panel, side: str, optimizer: OptimizerConfig) -> str:
-    """Hash of everything a side's program depends on."""
-    payload = json.dumps(
-        {"v": CACHE_VERSION, "panel": panel_to_dict(panel), "side": side,
-         "optimizer": optimizer.model_dump(mode="json")},
-        sort_keys=True, allow_nan=False,
-    )
-    return hashlib.sha256(payload.encode()).hexdigest()
+def panel_fingerprint(panel: Panel) -> bytes:
+    """A digest of everything about a panel that its programs depend on."""
+    h = hashlib.sha256()
+    h.update(repr((panel.id, panel.length, panel.width, panel.thickness, panel.mass)).encode())
+    h.update(np.ascontiguousarray(shapely.get_coordinates(panel.outline), dtype="<f8").tobytes())
+    for side in ("top", "bottom"):
+        h.update(side.encode())
+        for d in panel.side(side):
+            h.update(repr((d.id, d.kind.value)).encode())
+            coords = shapely.get_coordinates(d.polygon.exterior)
+            h.update(np.ascontiguousarray(coords, dtype="<f8").tobytes())
+    return h.digest()
+
+
+def optimizer_fingerprint(optimizer: OptimizerConfig) -> bytes:
+    return json.dumps(optimizer.model_dump(mode="json"), sort_keys=True,
+                      allow_nan=False).encode()
+
+
+def program_key(panel: Panel, side: str, optimizer: OptimizerConfig, *,
+                _opt: bytes | None = None) -> str:
+    """Hash of everything a side's program depends on (panel, side, optimiser settings)."""
+    h = hashlib.sha256()
+    h.update(f"v{CACHE_VERSION}:{side}:".encode())
+    h.update(panel_fingerprint(panel))
+    h.update(_opt if _opt is not None else optimizer_fingerprint(optimizer))
+    return h.hexdigest()
 
 
 @dataclass(frozen=True)
 class ComputedProgram:
-    """A program and the wall time [s] its computation took on this machine."""
+    """A program, its JSON form and the wall time [s] its computation took on this machine."""
 
     program: Program
     wall_time: float
+    json: str = ""
+
+    @classmethod
+    def from_json(cls, text: str, wall_time: float) -> ComputedProgram:
+        return cls(Program.from_json(text), wall_time, text)
+
+    def to_json(self) -> str:
+        return self.json or self.program.to_json()
 
 
 def compute_program(panel: Panel, side: str, optimizer: OptimizerConfig) -> ComputedProgram:
@@ -90,13 +120,13 @@ class ProgramCache:
             chunk = keys[i:i + 500]
             q = f"SELECT key, program, wall_time FROM programs WHERE key IN ({','.join('?' * len(chunk))})"
             for key, prog, wall in self._db.execute(q, chunk):
-                out[key] = ComputedProgram(Program.from_json(prog), wall)
+                out[key] = ComputedProgram.from_json(prog, wall)
         return out
 
     def put_many(self, rows: Iterable[tuple[str, ComputedProgram]]) -> None:
         self._db.executemany(
             "INSERT OR REPLACE INTO programs VALUES (?, ?, ?)",
-            [(k, c.program.to_json(), c.wall_time) for k, c in rows],
+            [(k, c.to_json(), c.wall_time) for k, c in rows],
         )
         self._db.commit()
 
@@ -112,60 +142,10 @@ def default_cache_path() -> Path:
     return Path.home() / ".cache" / "linesim" / "programs.sqlite"
 
 
-def compute_programs(
-    panels: Sequence[Panel],
-    sides: Sequence[str],
-    optimizer: OptimizerConfig,
-    *,
-    cache: ProgramCache | None = None,
-    workers: int = 0,
-    progress: Callable[[int, int], None] | None = None,
-) -> dict[tuple[str, str], ComputedProgram]:
-    """The programs of ``sides`` of every panel, from the cache or computed in parallel.
-
-    ``workers`` = 0 uses every core; 1 computes in this process.  ``progress(done, total)``
-    is called as chunks finish.
-    """
-    keys = {(p.id, s): program_key(p, s, optimizer) for p in panels for s in sides}
-    found = cache.get_many(keys.values()) if cache is not None else {}
-    result: dict[tuple[str, str], ComputedProgram] = {}
-    todo: list[tuple[Panel, str]] = []
-    for p in panels:
-        for s in sides:
-            k = keys[(p.id, s)]
-            if k in found:
-                result[(p.id, s)] = found[k]
-            else:
-                todo.append((p, s))
-    total = len(keys)
-    if progress:
-        progress(len(result), total)
-    if todo:
-        n_workers = (os.cpu_count() or 1) if workers == 0 else workers
-        chunk = max(1, min(64, len(todo) // (4 * n_workers) or 1))
-        chunks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
-        new: list[tuple[str, ComputedProgram]] = []
-        if n_workers == 1 or len(chunks) == 1:
-            iterator = (_compute_many(c, optimizer) for c in chunks)
-            for rows in iterator:
-                new.extend(_collect(rows, keys, result))
-                if progress:
-                    progress(len(result), total)
-        else:
-            with ProcessPoolExecutor(max_workers=n_workers) as pool:
-                for rows in pool.map(_compute_many, chunks, [optimizer] * len(chunks)):
-                    new.extend(_collect(rows, keys, result))
-                    if progress:
-                        progress(len(result), total)
-        if cache is not None:
-            cache.put_many(new)
-    return result
-
-
 def _collect(rows, keys, result) -> list[tuple[str, ComputedProgram]]:
     new = []
     for pid, side, prog, wall in rows:
-        c = ComputedProgram(Program.from_json(prog), wall)
+        c = ComputedProgram.from_json(prog, wall)
         result[(pid, side)] = c
         new.append((keys[(pid, side)], c))
     return new
@@ -175,77 +155,93 @@ class ProgramSource(Protocol):
     def get(self, panel_id: str) -> dict[str, ComputedProgram]: ...
 
 
-class StaticPrograms:
-    """A program source over precomputed programs by ``(panel id, side)``."""
-
-    def __init__(self, programs: dict[tuple[str, str], ComputedProgram]) -> None:
-        self.ready = programs
-
-    def get(self, panel_id: str) -> dict[str, ComputedProgram]:
-        return {s: c for (pid, s), c in self.ready.items() if pid == panel_id}
-
-
 class ProgramProvider:
     """Programs on demand, computed ahead in worker processes, in the order panels come.
 
-    Every panel not in the cache is queued for the pool at once, in scan order; the
-    simulation asks :meth:`get` as the scanner takes a panel and waits only if the workers
-    have not got that far.  Programs of panels the run never reaches are cancelled on
-    :meth:`close`, so a short run does not pay for a long stock.
+    When the simulation asks for panel ``i`` (the scanner takes it), the panels up to
+    ``i + lookahead`` are looked up in the cache and the missing ones queued for the worker
+    pool, in order; the simulation waits only if the workers have not got that far.  Panels
+    the run never reaches are neither generated nor optimised.
     """
 
     def __init__(self, panels: Sequence[Panel], sides: Sequence[str],
                  optimizer: OptimizerConfig, *, cache: ProgramCache | None = None,
-                 workers: int = 0, chunk: int = 4) -> None:
+                 workers: int = 0, chunk: int = 4, lookahead: int = 96) -> None:
+        self.panels = panels
         self.sides = tuple(sides)
         self.optimizer = optimizer
         self.cache = cache
-        self.keys = {(p.id, s): program_key(p, s, optimizer) for p in panels for s in sides}
-        found = cache.get_many(self.keys.values()) if cache is not None else {}
+        self.chunk = chunk
+        self.lookahead = lookahead
+        self._opt = optimizer_fingerprint(optimizer)
+        self.keys: dict[tuple[str, str], str] = {}
         self.ready: dict[tuple[str, str], ComputedProgram] = {}
-        for pk, key in self.keys.items():
-            if key in found:
-                self.ready[pk] = found[key]
-        self.hits = len(self.ready)
-        self._new: list[tuple[str, ComputedProgram]] = []
-        todo = [(p, s) for p in panels for s in sides if (p.id, s) not in self.ready]
-        n_workers = (os.cpu_count() or 1) if workers == 0 else workers
-        self._pool: ProcessPoolExecutor | None = None
+        self._index: dict[str, int] = {}
+        self._next = 0
         self._futures: dict[str, Any] = {}
-        self._pending: dict[str, list[tuple[Panel, str]]] = {}
-        if todo and n_workers > 1:
-            self._pool = ProcessPoolExecutor(max_workers=n_workers)
-            for i in range(0, len(todo), chunk):
-                items = todo[i:i + chunk]
-                fut = self._pool.submit(_compute_many, items, optimizer)
-                for p, _ in items:
-                    self._futures[p.id] = fut
-        else:
-            for p, s in todo:
-                self._pending.setdefault(p.id, []).append((p, s))
+        self._new: list[tuple[str, ComputedProgram]] = []
+        self.hits = 0
         self.computed = 0
+        n_workers = (os.cpu_count() or 1) if workers == 0 else workers
+        self._pool = ProcessPoolExecutor(max_workers=n_workers) if n_workers > 1 else None
+
+    def _schedule(self, upto: int) -> None:
+        upto = min(upto, len(self.panels))
+        if upto <= self._next:
+            return
+        batch = [self.panels[i] for i in range(self._next, upto)]
+        for k, p in enumerate(batch):
+            self._index[p.id] = self._next + k
+            for s in self.sides:
+                self.keys[(p.id, s)] = program_key(p, s, self.optimizer, _opt=self._opt)
+        self._next = upto
+        found = (self.cache.get_many([self.keys[(p.id, s)] for p in batch for s in self.sides])
+                 if self.cache is not None else {})
+        todo = []
+        for p in batch:
+            for s in self.sides:
+                key = self.keys[(p.id, s)]
+                if key in found:
+                    self.ready[(p.id, s)] = found[key]
+                    self.hits += 1
+                else:
+                    todo.append((p, s))
+        if self._pool is None:
+            return  # computed in this process when asked for
+        for i in range(0, len(todo), self.chunk):
+            items = todo[i:i + self.chunk]
+            fut = self._pool.submit(_compute_many, items, self.optimizer)
+            for p, _ in items:
+                self._futures[p.id] = fut
 
     def get(self, panel_id: str) -> dict[str, ComputedProgram]:
         """The programs of every side of the panel (computing or waiting if needed)."""
-        if any((panel_id, s) not in self.ready for s in self.sides):
+        while panel_id not in self._index and self._next < len(self.panels):
+            self._schedule(self._next + self.chunk)
+        if panel_id not in self._index:
+            raise KeyError(f"panel {panel_id} is not among the run's panels")
+        self._schedule(self._index[panel_id] + 1 + self.lookahead)
+        missing = [s for s in self.sides if (panel_id, s) not in self.ready]
+        if missing:
             if panel_id in self._futures:
-                rows = self._futures[panel_id].result()
+                rows = self._futures.pop(panel_id).result()
             else:
-                rows = _compute_many(self._pending.pop(panel_id), self.optimizer)
-            self._new.extend(_collect(rows, self.keys, self.ready))
-            self.computed += len(rows)
+                p = self.panels[self._index[panel_id]]
+                rows = _compute_many([(p, s) for s in missing], self.optimizer)
+            for row in rows:
+                if (row[0], row[1]) not in self.ready:
+                    self._new.extend(_collect([row], self.keys, self.ready))
+                    self.computed += 1
         return {s: self.ready[(panel_id, s)] for s in self.sides}
 
     def close(self) -> None:
         """Cancel what is not needed any more and store the new programs in the cache."""
         if self._pool is not None:
-            # keep what the workers already finished
-            for fut in set(self._futures.values()):
+            for fut in set(self._futures.values()):  # keep what the workers finished
                 if fut.done() and not fut.cancelled() and fut.exception() is None:
-                    for pid, side, prog, wall in fut.result():
-                        if (pid, side) not in self.ready:
-                            self._new.extend(_collect([(pid, side, prog, wall)], self.keys,
-                                                      self.ready))
+                    for row in fut.result():
+                        if (row[0], row[1]) not in self.ready:
+                            self._new.extend(_collect([row], self.keys, self.ready))
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
         if self.cache is not None and self._new:

@@ -70,7 +70,7 @@ class KnowledgeRepository:
             self.db.execute(
                 "INSERT OR REPLACE INTO programs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL, NULL)",
                 (panel.id, side, int(prog.accepted), prog.reason, prog.n_patches, prog.duration,
-                 t - now, t, prog.to_json()))
+                 t - now, t, comp.to_json()))
         if t - now > self.cfg.budget:
             self.deadline_misses += 1
             if self.log is not None:
