@@ -44,8 +44,12 @@ def fig_throughput(tables, kpis, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 3.6))
     if len(out):
         edges = np.arange(0.0, end + 900.0, 900.0)
+        edges[-1] = min(edges[-1], end)
         counts, _ = np.histogram(out["finished"], bins=edges)
-        ax.step(_hours(edges[:-1]), counts * 4, where="post", label="panels / h (15 min bins)")
+        widths = np.diff(edges)
+        rate = np.where(widths > 0, counts / np.maximum(widths, 1e-9) * 3600.0, 0.0)
+        ax.bar(_hours(edges[:-1]), rate, width=_hours(widths), align="edge", alpha=0.6,
+               color="tab:blue", edgecolor="w", label="panels / h (15 min bins)")
         ax2 = ax.twinx()
         ax2.plot(_hours(out["finished"]), np.arange(1, len(out) + 1), color="tab:gray", lw=1,
                  label="cumulative panels")
@@ -133,7 +137,8 @@ def fig_gantt(tables, kpis, path: Path, window: float = 600.0) -> Path:
     ax.set_xlabel(f"seconds after t = {t0 / 3600:.2f} h")
     ax.set_title(f"States of the xy-tables over {int(t1 - t0)} s")
     ax.invert_yaxis()
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=7, fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12 - 1.2 / max(len(comps), 1)),
+              ncol=7, fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
