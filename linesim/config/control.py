@@ -161,6 +161,10 @@ class CameraParams(Model):
     view_1: tuple[float, float] = Field((-0.350, -0.175), description="camera 1 x-range, 5.2.2")
     view_2: tuple[float, float] = Field((0.175, 0.350), description="camera 2 x-range, 5.2.2")
     random_phase: bool = Field(True, description="sampling clock phase drawn from rng")
+    # Fault (issue #8): probability that a sample is lost (no image, failed image
+    # processing); the thesis gives none, so 0 by default.  The draws come from the action's
+    # rng; without an rng no sample is lost.
+    dropout: float = Field(0.0, ge=0, le=1, description="probability a sample is lost")
 
     @model_validator(mode="after")
     def _check(self) -> CameraParams:

@@ -21,6 +21,65 @@ from linesim.config.path import ProgramConfig
 from linesim.config.robot import Fidelity, RobotConfig
 
 
+# --- faults and bad days (issue #8) ---------------------------------------------------
+# The thesis gives no failure data for the plant; every default below is an assumption,
+# and every fault is off unless a layout switches it on.
+
+Distribution = Literal["exponential", "lognormal", "constant"]
+
+
+class BreakdownConfig(Model):
+    """Breakdowns of one station: time to failure and time to repair (MTBF, MTTR).
+
+    Times to failure run on the clock from the end of the previous repair (a failure
+    that falls into a break is deferred to the break's end); a failure pre-empts the
+    station at its next safe point (between actions, see :mod:`linesim.plant.faults`).
+    Lognormal draws have the given mean and coefficient of variation.
+    """
+
+    # assumption: about one stop per shift of 15 minutes (the thesis gives no data)
+    mtbf: float = Field(8.0, gt=0, description="[h] mean time between failures (assumption)")
+    mttr: float = Field(0.25, gt=0, description="[h] mean time to repair (assumption)")
+    ttf: Distribution = Field("exponential", description="time-to-failure distribution")
+    ttr: Distribution = Field("exponential", description="time-to-repair distribution")
+    ttf_cv: float = Field(1.0, gt=0, description="coefficient of variation (lognormal)")
+    ttr_cv: float = Field(1.0, gt=0, description="coefficient of variation (lognormal)")
+
+
+class BreakConfig(Model):
+    """One break of the shift calendar, in hours from the start of the shift."""
+
+    start: float = Field(ge=0, description="[h] from shift start")
+    duration: float = Field(gt=0, description="[h]")
+
+
+class CalendarConfig(Model):
+    """A shift calendar: breaks repeating every ``shift_hours`` (none by default)."""
+
+    shift_hours: float = Field(8.0, gt=0, description="[h] shift length (DESIGN: 8 h shift)")
+    breaks: list[BreakConfig] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _inside(self) -> CalendarConfig:
+        spans = sorted((b.start, b.start + b.duration) for b in self.breaks)
+        for a, b in zip(spans, spans[1:], strict=False):
+            if b[0] < a[1]:
+                raise ValueError(f"breaks overlap: {a} h and {b} h (from shift start)")
+        for a, b in spans:
+            if b > self.shift_hours:
+                raise ValueError(f"break ({a}, {b - a}) h ends at {b} h, after the shift of "
+                                 f"shift_hours = {self.shift_hours} h")
+        return self
+
+
+class StationFaults(Model):
+    """Faults of one station: breakdowns, and its own break calendar (None: the plant's)."""
+
+    breakdowns: BreakdownConfig | None = None
+    calendar: CalendarConfig | None = Field(
+        None, description="breaks of this station; None uses the plant-wide calendar")
+
+
 class SourceConfig(Model):
     """Inbound storage: where the raw panels come from."""
 
@@ -49,6 +108,7 @@ class ScannerConfig(Model):
 
     # 3: "The panels are scanned for defects at a rate of approximately 0.2 Hz".
     cycle: float = Field(5.0, gt=0, description="scan cycle [s] (3: 0.2 Hz)")
+    faults: StationFaults = Field(default_factory=StationFaults)
 
 
 class RepositoryConfig(Model):
@@ -91,17 +151,20 @@ class FingerprinterConfig(Model):
     p_fail: float = Field(0.0, ge=0, le=1, description="probability an identification fails")
     on_fail: Literal["retry", "rework", "reject"] = "retry"
     retries: int = Field(1, ge=0, description="retries before the panel goes to rework")
+    faults: StationFaults = Field(default_factory=StationFaults)
 
 
 class RobotStation(Model):
     kind: Literal["robot"] = "robot"
     side: Literal["top", "bottom"] = "top"
     robot: RobotConfig | None = Field(None, description="overrides the line's robot config")
+    faults: StationFaults = Field(default_factory=StationFaults)
 
 
 class TurnerStation(Model):
     kind: Literal["turner"] = "turner"
     t_turn: float = Field(8.0, gt=0, description="[s] to turn a panel (assumption)")
+    faults: StationFaults = Field(default_factory=StationFaults)
 
 
 Station = Annotated[RobotStation | TurnerStation, Field(discriminator="kind")]
@@ -159,6 +222,8 @@ class PlantLayout(Model):
     optimizer: ProgramConfig = Field(default_factory=ProgramConfig)
     limits: RobotLimits = Field(default_factory=RobotLimits)
     lines: list[LineConfig] = Field(default_factory=lambda: [LineConfig()], min_length=1)
+    # plant-wide shift calendar (breaks) for every station without its own (issue #8)
+    calendar: CalendarConfig = Field(default_factory=CalendarConfig)
 
     @model_validator(mode="after")
     def _check(self) -> PlantLayout:

@@ -63,6 +63,18 @@ class RobotConfig(Model):
     # reported as a deadlock naming the states of both tables.
     watchdog_timeout: float = Field(3600.0, gt=0, description="[s] of simulated time")
 
+    # --- faults (issue #8; the thesis gives no data, all assumptions, off by default) ----
+    # A positioning action that is not confirmed within the 1 mm tolerance (4.2.2) is
+    # repeated from where the panel is, up to ``positioning_retries`` times; then the panel
+    # is diverted to rework: it skips its remaining patches and leaves via move-out.
+    positioning_retries: int = Field(1, ge=0, description="retries of an unconfirmed action")
+    # Fault injection: the share of positioning actions whose confirmation fails (in any
+    # fidelity; seeded from the robot's own fault stream).  0 = only real timeouts count.
+    p_unconfirmed: float = Field(0.0, ge=0, le=1, description="injected unconfirmed share")
+    # Probability that a camera sample of the position tracking (5.2.2) is lost (dynamic
+    # fidelity only: the kinematic model has no camera).
+    camera_dropout: float = Field(0.0, ge=0, le=1, description="lost camera sample share")
+
     @model_validator(mode="after")
     def _check_geometry(self) -> RobotConfig:
         xs = [self.x_lb11, self.x_lb12, self.x_lb13, self.x_lb21, self.x_lb22, self.x_lb23]

@@ -100,7 +100,9 @@ P_VREST = 54
 P_KLAT = 55  # lateral belt-panel stiffness [N/m] (0: rigid, 5.3)
 P_CLAT = 56  # its damping [N s/m]
 P_DY2 = 57  # initial y of slide 2 minus slide 1 while coupled [m]
-N_P = 58
+P_CAM_DROP = 58  # probability that a camera sample is lost (issue #8 fault; 0: none)
+P_CAM_SEED = 59  # seed of the lost-sample draws (an integer < 2**53, stored exactly)
+N_P = 60
 
 # --- per-table parameter indices (rows: table 1, table 2) --------------------------------
 T_FS = 0  # breakaway force [N]
@@ -152,6 +154,20 @@ MODE_EMPTY1 = 3
 MODE_EMPTY2 = 4
 
 _QUEUE = 8  # camera samples in flight (T_dv <= 7 T_sv, checked by CameraParams)
+
+
+@njit(cache=True)
+def _uniform(seed: float, n: int) -> float:
+    """A uniform [0, 1) draw for sample ``n`` of the stream ``seed`` (SplitMix64).
+
+    A counter-based generator keeps the kernel pure: the draw depends only on the
+    (seeded) parameters and the sample number, not on a global random state.
+    """
+    z = np.uint64(seed) + np.uint64(n + 1) * np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
 @njit(cache=True)
@@ -280,6 +296,8 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
     sv_steps = max(int(np.floor(p[P_TSV] / ts + 0.5)), 1)
     dv_steps = int(np.floor(p[P_TDV] / ts + 0.5))
     next_sample = int(np.floor(p[P_CAM_PHASE] / ts + 0.5))
+    n_sample = 0  # camera clock ticks so far (index of the lost-sample draws)
+    p_drop = p[P_CAM_DROP]
 
     updates = 0
     peak_m = 0.0
@@ -313,7 +331,10 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                        or (x_p >= p[P_C2LO] and x_p - p[P_L] <= p[P_C2HI]))
             if k == next_sample:
                 next_sample += sv_steps
-                if visible and q_len < _QUEUE:
+                # a lost sample (fault, issue #8): the camera delivers nothing this tick
+                lost = p_drop > 0.0 and _uniform(p[P_CAM_SEED], n_sample) < p_drop
+                n_sample += 1
+                if visible and q_len < _QUEUE and not lost:
                     slot = (q_head + q_len) % _QUEUE
                     q_avail[slot] = k + dv_steps
                     q_xp[slot] = _quantise(x_p, p[P_QCAM])

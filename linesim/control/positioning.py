@@ -29,10 +29,13 @@ How an action runs (``fidelity="dynamic"``)
    switched off for patching, provided the encoders still show both axes on target
    (otherwise settling restarts).  Where no camera sees the panel (or the camera is
    disabled, or the table is empty) the encoder is all the plant knows, and it confirms x
-   instead (assumption).
+   instead (assumption).  A lost camera sample (``CameraParams.dropout``, a fault of
+   issue #8) delivers nothing: no update and no confirmation at that tick; if every
+   sample is lost the action times out at ``max_duration`` and reports ``confirmed=False``.
 
 ``fidelity="kinematic"`` skips the integration: ``duration = max(T_x, T_y) +
-settling_time`` with the time-optimal trajectory times, errors zero, no updates.
+settling_time`` with the time-optimal trajectory times, errors zero, no updates.  It has
+no camera, so ``CameraParams.dropout`` has no effect there.
 
 Coordinates: ``x`` is the panel's front end in robot coordinates (5.2.2: the camera sees
 the panel while ``[x - L, x]`` overlaps its range), ``y`` its lateral position.
@@ -275,6 +278,10 @@ def simulate_positioning(
         high_draw = np.zeros(2, dtype=bool)
         phase = 0.0
     p[K.P_CAM_PHASE] = phase
+    if cam.dropout > 0.0 and rng is not None:
+        # drawn only when the fault is on, so fault-free runs keep their random streams
+        p[K.P_CAM_DROP] = cam.dropout
+        p[K.P_CAM_SEED] = float(rng.integers(2**53))
     for i in range(2):
         f_s, f_c, _, d = high if high_draw[i] else normal
         tab[i, K.T_FS] = f_s * scale[i]

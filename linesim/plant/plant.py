@@ -9,6 +9,15 @@ layout, :meth:`Plant.run` starts the processes and runs the clock, :meth:`Plant.
 finishes the record.  Every panel is accounted for at all times: the ledger's counts
 (entered = out + rejected + rework + in process) are checked against a census of what the
 stations physically hold, at every transition when ``check=True`` and always at the end.
+
+Faults (issue #8, :mod:`linesim.plant.faults`): every station (scanner, fingerprinter,
+each robot, each turner) has an :class:`~linesim.plant.faults.Availability` built from its
+``faults`` config and the plant calendar; it gates the station's actions, so a station
+that is down or on a break takes no new work.  A panel waiting at a stopped station stays
+where the census already counts it (in the inbound storage before the scanner takes it,
+in the line's ``state_of`` from the fingerprinter on).  A panel diverted on a robot (its
+positioning not confirmed) leaves by move-out and goes to rework instead of the next
+station, through the same conveyor transfer.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ from linesim.config import RobotConfig
 from linesim.config.plant import LineConfig, PlantLayout, RobotStation, TurnerStation
 from linesim.optimize import Program
 from linesim.panels import Panel
+from linesim.plant.faults import Availability, fault_rng
 from linesim.plant.jobs import job_from_program
 from linesim.plant.programs import ComputedProgram, ProgramSource
 from linesim.plant.repository import KnowledgeRepository
@@ -92,10 +102,14 @@ class Line:
         for i, st in enumerate(cfg.stations, 1):
             if isinstance(st, RobotStation):
                 rcfg = (st.robot or cfg.robot).model_copy(update={"fidelity": plant.fidelity})
-                robot = Robot(env, f"{name}.robot{len(self.robots) + 1}", cfg=rcfg,
+                rname = f"{name}.robot{len(self.robots) + 1}"
+                robot = Robot(env, rname, cfg=rcfg,
                               limits=plant.layout.limits, log=plant.log,
                               rng=np.random.default_rng(rng.integers(2**63)),
-                              on_feed_in=self._on_feed_in, on_move_out=self._on_move_out)
+                              on_feed_in=self._on_feed_in, on_move_out=self._on_move_out,
+                              availability=plant.availability(f"{rname}.flow", rname,
+                                                              st.faults),
+                              fault_rng=fault_rng(plant.seed, rname, 1))
                 self.robots.append((robot, st.side))
                 self.stations.append(robot)
             else:
@@ -123,8 +137,18 @@ class Line:
     def _leaver(self, nxt: Any) -> Callable[[RobotJob], simpy.Event]:
         def leave(job: RobotJob) -> simpy.Event:
             state = self.state_of[job.panel]
+            if job.diverted is not None:  # off the robot, then to rework (issue #8)
+                return self.plant.env.process(self.divert(state, job.diverted))
             return self.plant.env.process(self.hand_on(state, nxt))
         return leave
+
+    def divert(self, state: PanelState, reason: str) -> Generator:
+        """Convey a panel diverted on a robot out of the line to rework."""
+        self.plant.move(state, f"{self.name}:to_rework")
+        yield self.plant.env.timeout(self.cfg.transfer_time)
+        del self.state_of[state.panel.id]
+        self.plant.buffer.done(self.name, state.predicted)
+        self.plant.finish(state, "rework", reason)
 
     def hand_on(self, state: PanelState, nxt: Any) -> Generator:
         """Transfer a panel to ``nxt`` (a robot, a turner, or the outbound storage)."""
@@ -159,14 +183,19 @@ class Fingerprinter:
     def __init__(self, line: Line, name: str, cfg) -> None:
         self.line, self.name, self.cfg = line, name, cfg
         plant = line.plant
+        self.avail = plant.availability(name, name, cfg.faults)
         plant.env.process(self._run())
-        plant.log.state(plant.env.now, name, 0, "starved")
+        self.avail.state(plant.env.now, 0, "starved")
 
     def _run(self) -> Generator:
         plant, line, cfg, env = self.line.plant, self.line, self.cfg, self.line.plant.env
         first = line.robots[0][0]
+        av = self.avail
         while True:
-            plant.log.state(env.now, self.name, 0, "starved")
+            av.state(env.now, 0, "starved")
+            while not av.available:  # a stopped station takes no panel from the buffer
+                yield from av.begin()
+                av.end()
             item: BufferedPanel = yield plant.buffer.get(line.name)
             state: PanelState = item.panel
             state.line = line.name
@@ -175,8 +204,10 @@ class Fingerprinter:
             plant.move(state, self.name)
             ok = False
             for attempt in range(cfg.retries + 1):
-                plant.log.state(env.now, self.name, 1, "identifying", state.panel.id)
+                yield from av.begin()
+                av.state(env.now, 1, "identifying", state.panel.id)
                 yield env.timeout(cfg.t_identify)
+                av.end()
                 if line.rng.random() >= cfg.p_fail:
                     ok = True
                     break
@@ -186,16 +217,18 @@ class Fingerprinter:
                     break
             if not ok:
                 fate = "reject" if cfg.on_fail == "reject" else "rework"
-                plant.log.state(env.now, self.name, 0, "starved")
+                av.state(env.now, 0, "starved")
                 del line.state_of[state.panel.id]
                 plant.buffer.done(line.name, state.predicted)
                 plant.finish(state, fate, "fingerprinting failed")
                 continue
-            plant.log.state(env.now, self.name, 2, "blocked", state.panel.id)
+            av.state(env.now, 2, "blocked", state.panel.id)
             yield from first.wait_until(lambda: first.has_space())
             first.reserved_inbound += 1
-            plant.log.state(env.now, self.name, 3, "transfer", state.panel.id)
+            yield from av.begin()
+            av.state(env.now, 3, "transfer", state.panel.id)
             yield env.timeout(line.cfg.transfer_time)
+            av.end()
             first.reserved_inbound -= 1
             line.feed(first, state)
 
@@ -208,16 +241,19 @@ class Turner:
         env = line.plant.env
         self.inbox = simpy.Store(env, capacity=1)
         self.next: Any = None
+        self.avail = line.plant.availability(name, name, cfg.faults)
         env.process(self._run())
 
     def _run(self) -> Generator:
-        plant, env = self.line.plant, self.line.plant.env
+        env, av = self.line.plant.env, self.avail
         while True:
-            plant.log.state(env.now, self.name, 0, "starved")
+            av.state(env.now, 0, "starved")
             state: PanelState = yield self.inbox.get()
-            plant.log.state(env.now, self.name, 1, "turning", state.panel.id)
+            yield from av.begin()
+            av.state(env.now, 1, "turning", state.panel.id)
             yield env.timeout(self.cfg.t_turn)
-            plant.log.state(env.now, self.name, 2, "blocked", state.panel.id)
+            av.end()
+            av.state(env.now, 2, "blocked", state.panel.id)
             yield from self.line.hand_on(state, self.next)
 
 
@@ -254,6 +290,7 @@ class Plant:
         self.states: dict[str, PanelState] = {}
         seeds = np.random.SeedSequence(self.seed).spawn(3 + len(layout.lines))
         self.rng_source = np.random.default_rng(seeds[0])
+        self.scanner_avail = self.availability("scanner", "scanner", layout.scanner.faults)
         self.repository = repository or KnowledgeRepository(None, self.env, layout.repository)
         self.repository.bind(self.env, self.log)
         self.inbound = simpy.Store(self.env)
@@ -277,6 +314,11 @@ class Plant:
         self.env.process(self._source())
         self.env.process(self._scanner())
         self.log.signal(0.0, "buffer.level", 0.0)
+
+    def availability(self, component: str, station: str, faults: Any) -> Availability:
+        """The breakdowns and breaks of one station, on its own random stream."""
+        return Availability(self.env, self.log, component, station, faults,
+                            self.layout.calendar, fault_rng(self.seed, station))
 
     # -- accounting -----------------------------------------------------------------------
     def move(self, state: PanelState, where: str) -> None:
@@ -332,10 +374,12 @@ class Plant:
             self.inbound.put(self.states[p.id])
 
     def _scanner(self) -> Generator:
-        env, cfg = self.env, self.layout.scanner
+        env, cfg, av = self.env, self.layout.scanner, self.scanner_avail
         while True:
-            self.log.state(env.now, "scanner", 0, "starved")
+            av.state(env.now, 0, "starved")
             state: PanelState = yield self.inbound.get()
+            # a stopped scanner leaves the panel in the inbound storage (not yet entered)
+            yield from av.begin()
             self.ledger.entered += 1
             self.ledger.in_process += 1
             self._scanning += 1
@@ -346,8 +390,9 @@ class Plant:
             state.programs = {side: c.program for side, c in computed.items()}
             state.predicted = predicted_time(state.programs, self._robot_cfg)
             self.move(state, "scanner")
-            self.log.state(env.now, "scanner", 1, "scanning", state.panel.id)
+            av.state(env.now, 1, "scanning", state.panel.id)
             yield env.timeout(cfg.cycle)
+            av.end()
             self._scanning -= 1
             if state.corrupt:  # panel analysis cannot make an entry: divert (issue #8)
                 self.finish(state, "rework", "corrupt scanner data")
@@ -360,7 +405,7 @@ class Plant:
                 self.finish(state, "reject", f"side {rejected[0].side}: {rejected[0].reason}")
                 continue
             self._to_buffer += 1
-            self.log.state(env.now, "scanner", 2, "blocked", state.panel.id)
+            av.state(env.now, 2, "blocked", state.panel.id)
             yield from self.buffer.reserve()
             env.process(self._to_buffer_transfer(state))
 

@@ -18,6 +18,17 @@ Light barriers and camera fields of view are evaluated from the panel positions:
 event at which a light barrier is interrupted is the moment the panel's front crosses it,
 computed exactly from the motion profile, and the recorded light-barrier signals are
 derived from the motion record.
+
+Faults (issue #8): the robot's :class:`~linesim.plant.faults.Availability` gates its
+actions (feed-in, every positioning and patching action, move-out): a breakdown or a break
+stops the robot at the next safe point between actions, both tables hold where they are
+(the panel stays clamped), and the flow state shows ``down`` / ``break``.  A positioning
+action that is not confirmed within 1 mm (``PositioningResult.confirmed``, or injected with
+``RobotConfig.p_unconfirmed``) is repeated from where the panel is, up to
+``positioning_retries`` times; then the panel is *diverted*: it skips its remaining patches
+(the handover and move-out positions are still needed to get it off the robot, and they
+are accepted as reached: the handshakes check the light barriers, not the 1 mm), leaves by
+move-out, and ``on_leave`` sends it to rework; ``RobotJob.diverted`` holds the reason.
 """
 
 from __future__ import annotations
@@ -32,6 +43,7 @@ import simpy
 
 from linesim.config import RobotConfig, RobotLimits
 from linesim.motion import p2p_duration
+from linesim.plant.faults import Availability
 from linesim.plant.kinematics import conveyor_duration, conveyor_time_at
 from linesim.record import EventLog
 
@@ -98,6 +110,8 @@ class RobotJob:
     width: float
     mass: float
     steps: tuple[RobotStep, ...]
+    #: why the panel was diverted to rework on the robot (None: processed as planned)
+    diverted: str | None = None
 
     def __post_init__(self) -> None:
         validate_steps(self.panel, self.length, self.steps)
@@ -140,11 +154,30 @@ Positioner = Callable[..., PositioningResultLike]
 
 def _default_positioner(mode: str, start: tuple[float, float], target: tuple[float, float],
                         *, panel_mass: float, panel_length: float, fidelity: str,
-                        rng: np.random.Generator) -> PositioningResultLike:
+                        rng: np.random.Generator, camera_dropout: float = 0.0
+                        ) -> PositioningResultLike:
     from linesim.control import simulate_positioning
 
+    params = _dropout_params(camera_dropout) if camera_dropout > 0.0 else None
     return simulate_positioning(mode, start, target, panel_mass=panel_mass,
-                                panel_length=panel_length, fidelity=fidelity, rng=rng)
+                                panel_length=panel_length, fidelity=fidelity, rng=rng,
+                                params=params)
+
+
+_PARAMS_CACHE: dict[float, Any] = {}
+
+
+def _dropout_params(dropout: float) -> Any:
+    """The default control parameters with camera samples lost at ``dropout`` (cached:
+    the control layer caches its packed parameters per params object)."""
+    if dropout not in _PARAMS_CACHE:
+        from linesim.config import ControlParams
+
+        base = ControlParams()
+        _PARAMS_CACHE[dropout] = base.model_copy(
+            update={"camera": base.camera.model_validate(
+                {**base.camera.model_dump(), "dropout": dropout})})
+    return _PARAMS_CACHE[dropout]
 
 
 @dataclass
@@ -236,6 +269,11 @@ class Robot:
         returned at move-out (5.1); the knowledge repository connects here.
     on_leave
         Called with the job when a panel has left the robot on Conveyor 2.
+    availability
+        Breakdowns and breaks of the robot (:mod:`linesim.plant.faults`); none if None.
+        Its component should be ``f"{name}.flow"``.
+    fault_rng
+        Stream of the injected positioning failures (``cfg.p_unconfirmed``).
     """
 
     def __init__(
@@ -250,6 +288,8 @@ class Robot:
         on_feed_in: Callable[[RobotJob], Any] | None = None,
         on_move_out: Callable[[RobotJob, list[int]], Any] | None = None,
         on_leave: Callable[[RobotJob], Any] | None = None,
+        availability: Availability | None = None,
+        fault_rng: np.random.Generator | None = None,
     ) -> None:
         self.env = env
         self.name = name
@@ -257,7 +297,16 @@ class Robot:
         self.limits = limits or RobotLimits()
         self.log = log or EventLog()
         self.rng = rng if rng is not None else np.random.default_rng(0)
+        if positioner is None and self.cfg.camera_dropout > 0.0:
+            dropout = self.cfg.camera_dropout
+
+            def positioner(*args: Any, **kw: Any) -> PositioningResultLike:
+                return _default_positioner(*args, camera_dropout=dropout, **kw)
         self.positioner = positioner or _default_positioner
+        self.avail = availability or Availability(env, self.log, f"{name}.flow", name, None,
+                                                  None, np.random.default_rng(0))
+        self.fault_rng = fault_rng if fault_rng is not None else np.random.default_rng(0)
+        self.diverted: list[str] = []
         self.on_feed_in = on_feed_in
         self.on_move_out = on_move_out
         self.on_leave = on_leave
@@ -303,7 +352,7 @@ class Robot:
         code = {"working": 0, "starved": 1, "blocked": 2}[what]
         if code != self._flow_state:
             self._flow_state = code
-            self.log.state(self.env.now, f"{self.name}.flow", code, what)
+            self.avail.state(self.env.now, code, what)
 
     def panel_number(self, panel: PanelOnLine | None) -> int:
         if panel is None:
@@ -388,8 +437,44 @@ class Robot:
         return float(p2p_duration(dy, *self.limits.y.as_tuple()))
 
     def _position(self, panel: PanelOnLine, step: RobotStep, index: int) -> Generator:
-        """One positioning action through the control sub-simulation (issue #5)."""
+        """One positioning action through the control sub-simulation (issue #5), repeated
+        while it is not confirmed within 1 mm, at most ``positioning_retries`` times.
+        Returns whether the panel was confirmed on target."""
         yield from self._interlock(panel, step.x)
+        attempts = self.cfg.positioning_retries + 1
+        for attempt in range(1, attempts + 1):
+            yield from self.avail.begin()
+            res = yield from self._position_once(panel, step, index)
+            self.avail.end()
+            confirmed = bool(getattr(res, "confirmed", True))
+            if self.cfg.p_unconfirmed > 0.0 and self.fault_rng.random() < self.cfg.p_unconfirmed:
+                confirmed = False  # injected fault (issue #8)
+            if confirmed:
+                return True
+            self.log.event(self.env.now, self.name, "positioning_unconfirmed", panel.id,
+                           f"side {panel.job.side} step {index} ({step.kind}) attempt "
+                           f"{attempt}/{attempts}: error x={res.error_x * 1e3:.2f} mm, "
+                           f"y={res.error_y * 1e3:.2f} mm")
+        return False
+
+    def _divert(self, panel: PanelOnLine, step: RobotStep, index: int) -> None:
+        """Divert the panel to rework: remaining patches are skipped (:meth:`_skip`)."""
+        if panel.job.diverted is not None:
+            return
+        reason = (f"positioning not confirmed within 1 mm: side {panel.job.side} step {index}"
+                  f" ({step.kind}) after {self.cfg.positioning_retries + 1} attempts")
+        panel.job.diverted = reason
+        self.diverted.append(panel.id)
+        self.log.event(self.env.now, self.name, "divert", panel.id, reason)
+
+    @staticmethod
+    def _skip(panel: PanelOnLine, kind: StepKind) -> None:
+        """A diverted panel goes straight to the next special position ``kind``."""
+        if panel.job.diverted is not None:
+            target = next(i for i, s in enumerate(panel.job.steps) if s.kind == kind)
+            panel.next_step = max(panel.next_step, target)
+
+    def _position_once(self, panel: PanelOnLine, step: RobotStep, index: int) -> Generator:
         start = (panel.x, panel.y)
         res = self.positioner(step.mode, start, (step.x, step.y), panel_mass=panel.job.mass,
                               panel_length=panel.job.length, fidelity=self.cfg.fidelity,
@@ -410,6 +495,7 @@ class Robot:
             if m.panel is panel:
                 m.y = y_true
         self.changed()
+        return res
 
     def _interlock(self, panel: PanelOnLine, x_to: float) -> Generator:
         """Keep the gap to the panel ahead (on XY-Table 2 or moving out)."""
@@ -459,10 +545,12 @@ class Robot:
         """Patch State (5.1): controllers off, tool activated for T_p, position marked."""
         with self.tool.request() as req:
             yield req
+            yield from self.avail.begin()
             t0 = self.env.now
             self.log.signal(t0, f"{self.name}.tool.trg", 1.0)
             yield self.env.timeout(self.cfg.t_patch)
             self.log.signal(self.env.now, f"{self.name}.tool.trg", 0.0)
+            self.avail.end()
         panel.done.append(step.patch if step.patch is not None else -1)
         x_pi, y_pi = step.panel_xy if step.panel_xy is not None else (step.x, float("nan"))
         self.log.add("patches", station=self.name, panel=panel.id, side=panel.job.side, order=step.patch,
@@ -484,6 +572,7 @@ class Robot:
             self._flow("working")
             panel = self.queue[0]
             yield from self._feed_in_interlock(panel)
+            yield from self.avail.begin()  # feed-in: new work only while up
             # Conveyor 1 runs: the head panel moves to LB13 (Feed-In State's stop, 5.1);
             # the Feed-In transition fires when its front interrupts LB11.
             start_x = panel.x
@@ -512,19 +601,24 @@ class Robot:
             if remaining > 0:
                 yield env.timeout(remaining)
             yield clamp
+            self.avail.end()
             m.y = panel.y
             yield from self.wait_until(
                 lambda: self.t2.state in (Table2State.IDLE, Table2State.MOVE_OUT))
             yield from m.set_elevated(True)
             # Position / Patch States until Handover Position 1
             while True:
+                self._skip(panel, "ho1")
                 m.enter(Table1State.POSITION)
                 i = panel.next_step
                 step = panel.job.steps[i]
-                yield from self._position(panel, step, i)
+                if not (yield from self._position(panel, step, i)):
+                    self._divert(panel, step, i)
                 if step.kind == "ho1":
                     break
                 panel.next_step += 1
+                if panel.job.diverted is not None:
+                    continue
                 m.enter(Table1State.PATCH)
                 yield from self._patch(m, panel, step, "table1")
             # Position State, state action 1: HO1 and XY-Table 2 idle -> send HO1
@@ -564,14 +658,18 @@ class Robot:
             panel.next_step += 1  # HO1 marked
             # Coupled Position / Coupled Patch until Handover Position 2
             while True:
+                self._skip(panel, "ho2")
                 m.enter(Table2State.COUPLED_POSITION)
                 i = panel.next_step
                 step = panel.job.steps[i]
-                yield from self._position(panel, step, i)
+                if not (yield from self._position(panel, step, i)):
+                    self._divert(panel, step, i)
                 self.t1.y = panel.y
                 if step.kind == "ho2":
                     break
                 panel.next_step += 1
+                if panel.job.diverted is not None:
+                    continue
                 m.enter(Table2State.COUPLED_PATCH)
                 yield from self._patch(m, panel, step, "coupled")
             self._t1_release = True
@@ -583,13 +681,17 @@ class Robot:
             panel.next_step += 1  # HO2 marked
             # Position / Patch States until the Move-Out Position
             while True:
+                self._skip(panel, "move_out")
                 m.enter(Table2State.POSITION)
                 i = panel.next_step
                 step = panel.job.steps[i]
-                yield from self._position(panel, step, i)
+                if not (yield from self._position(panel, step, i)):
+                    self._divert(panel, step, i)
                 if step.kind == "move_out":
                     break
                 panel.next_step += 1
+                if panel.job.diverted is not None:
+                    continue
                 m.enter(Table2State.PATCH)
                 yield from self._patch(m, panel, step, "table2")
             yield from self.wait_until(lambda: panel.rear >= cfg.x_lb21 - POSITION_TOLERANCE)
@@ -599,6 +701,7 @@ class Robot:
                 yield from self.wait_until(lambda: not self.outfeed)
                 self._flow("unblocked")
             # Move-Out State: return data, lower, belts and Conveyor 2 move the panel out
+            yield from self.avail.begin()
             m.enter(Table2State.MOVE_OUT)
             if self.on_move_out is not None:  # the data set goes back, patches marked
                 res = self.on_move_out(panel.job, list(panel.done))
@@ -608,6 +711,7 @@ class Robot:
             self.outfeed.append(panel)
             clear_x = cfg.x_lb23 + panel.job.length
             yield env.timeout(self._conveyor_move(panel, clear_x, "table2+conveyor2"))
+            self.avail.end()
             m.y = cfg.y_cnv2
             env.process(self._leave(panel))
             m.enter(Table2State.IDLE)
@@ -638,7 +742,9 @@ class Robot:
         timeout = self.cfg.watchdog_timeout
         while True:
             yield self.env.timeout(timeout / 4)
-            last = max(self.t1.last_change, self.t2.last_change)
+            if not self.avail.available:  # down or on a break: not a deadlock
+                continue
+            last = max(self.t1.last_change, self.t2.last_change, self.avail.last_resumed)
             holding = self.t1.panel is not None or self.t2.panel is not None
             if holding and self.env.now - last >= timeout:
                 raise DeadlockError(self.describe_deadlock())
