@@ -433,3 +433,14 @@ BAD = [
 def test_invalid_fault_configs(text, message):
     with pytest.raises(ConfigError, match=message):
         parse_model(text, PlantLayout, name="<s>")
+
+
+def test_camera_dropout_has_no_effect_in_kinematic_fidelity():
+    """The kinematic model has no camera: the fault is ignored, and says so."""
+    cfg = RobotConfig(camera_dropout=1.0, positioning_retries=0, fidelity="kinematic")
+    job = job_from_patches("k0", 2.0, 0.515, 10.0, [(1.0, 0.25)], cfg=cfg)
+    rr = simulate_robot([job], cfg=cfg)
+    ev = rr.log.frames()["events"]
+    assert not (ev.event == "divert").any() and job.diverted is None
+    note = ev[ev.event == "fault_ignored"]
+    assert len(note) == 1 and "no camera" in note.detail.iloc[0]

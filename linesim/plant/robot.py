@@ -307,6 +307,9 @@ class Robot:
                                                   None, np.random.default_rng(0))
         self.fault_rng = fault_rng if fault_rng is not None else np.random.default_rng(0)
         self.diverted: list[str] = []
+        if self.cfg.camera_dropout > 0.0 and self.cfg.fidelity == "kinematic":
+            self.log.event(env.now, name, "fault_ignored", None,
+                           "camera_dropout has no effect: kinematic fidelity has no camera")
         self.on_feed_in = on_feed_in
         self.on_move_out = on_move_out
         self.on_leave = on_leave
