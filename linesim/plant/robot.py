@@ -42,7 +42,7 @@ import numpy as np
 import simpy
 
 from linesim.config import RobotConfig, RobotLimits
-from linesim.motion import p2p_duration
+from linesim.motion import p2p_duration_scalar
 from linesim.plant.faults import Availability
 from linesim.plant.kinematics import conveyor_duration, conveyor_time_at
 from linesim.record import EventLog
@@ -295,6 +295,9 @@ class Robot:
         self.name = name
         self.cfg = cfg or RobotConfig()
         self.limits = limits or RobotLimits()
+        self._lim_x = self.limits.x.as_tuple()
+        self._lim_y = self.limits.y.as_tuple()
+        self._ctrl: dict[str, bool] = {}
         self.log = log or EventLog()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         if positioner is None and self.cfg.camera_dropout > 0.0:
@@ -437,7 +440,7 @@ class Robot:
         machine.y = y_to
         if dy == 0.0:
             return 0.0
-        return float(p2p_duration(dy, *self.limits.y.as_tuple()))
+        return p2p_duration_scalar(dy, *self._lim_y)
 
     def _position(self, panel: PanelOnLine, step: RobotStep, index: int) -> Generator:
         """One positioning action through the control sub-simulation (issue #5), repeated
@@ -477,15 +480,26 @@ class Robot:
             target = next(i for i, s in enumerate(panel.job.steps) if s.kind == kind)
             panel.next_step = max(panel.next_step, target)
 
+    def _controllers(self, mode: str, on: bool) -> None:
+        """Signal the real-time controllers of the table(s) of ``mode`` on or off (5.1:
+        switched on and reset on entering a Position State, off for the patching action)."""
+        tables = ("table1", "table2") if mode == "coupled" else (mode,)
+        for tab in tables:
+            key = f"{self.name}.{tab}.ctrl"
+            if self._ctrl.get(key) != on:
+                self._ctrl[key] = on
+                self.log.signal(self.env.now, key, float(on))
+
     def _position_once(self, panel: PanelOnLine, step: RobotStep, index: int) -> Generator:
+        self._controllers(step.mode, True)
         start = (panel.x, panel.y)
         res = self.positioner(step.mode, start, (step.x, step.y), panel_mass=panel.job.mass,
                               panel_length=panel.job.length, fidelity=self.cfg.fidelity,
                               rng=self.rng)
         t0 = self.env.now
         x_true, y_true = step.x + res.error_x, step.y + res.error_y
-        tx = float(p2p_duration(x_true - panel.x, *self.limits.x.as_tuple()))
-        ty = float(p2p_duration(y_true - panel.y, *self.limits.y.as_tuple()))
+        tx = p2p_duration_scalar(x_true - panel.x, *self._lim_x)
+        ty = p2p_duration_scalar(y_true - panel.y, *self._lim_y)
         t_move = min(max(tx, ty), res.duration)
         self.log.add("motion", station=self.name, panel=panel.id, start=t0, end=t0 + res.duration, t_move=t_move,
                      x0=panel.x, x1=x_true, y0=panel.y, y1=y_true, profile="p2p", by=step.mode)
@@ -546,6 +560,7 @@ class Robot:
     def _patch(self, machine: _Machine, panel: PanelOnLine, step: RobotStep,
                done_by: str) -> Generator:
         """Patch State (5.1): controllers off, tool activated for T_p, position marked."""
+        self._controllers(step.mode, False)
         with self.tool.request() as req:
             yield req
             yield from self.avail.begin()
