@@ -143,7 +143,8 @@ def run(
         Output folder for the results store, Parquet files, KPI JSON and report; nothing is
         written if None.
     progress
-        True for a progress bar on stderr, or a callback ``(phase, done, total)``.
+        True for a progress bar on stderr (simulated time and panels done), or a callback
+        ``(phase, done, total, panels)``.
     cache
         Program cache: True for the default file (``$LINESIM_CACHE`` or
         ``~/.cache/linesim/programs.sqlite``), a path, or False/None for none.
@@ -225,12 +226,12 @@ def _simulate(layout, plist, provider, corrupt, out, check, report_cb, source, r
     interrupted = False
     try:
         plant.run(until=until, panels=hz.panels,
-                  progress=(lambda t, k: report_cb("simulate", t, until or 0.0))
+                  progress=(lambda t, k: report_cb("simulate", t, until or 0.0, k))
                   if report_cb else None)
     except KeyboardInterrupt:
         interrupted = True
         plant.end = plant.env.now
-    plant.collect()
+    plant.collect(interrupted=interrupted)
     repository.close()
     tables = plant.log.frames()
     scanned = {st.panel.id for st in plant.states.values() if st.scanned is not None}
@@ -307,14 +308,16 @@ def _progress(progress) -> Callable[[str, float, float], None] | None:
 
     bars: dict[str, Any] = {}
 
-    def cb(phase: str, done: float, total: float) -> None:
+    def cb(phase: str, done: float, total: float, panels: int | None = None) -> None:
         bar = bars.get(phase)
         if bar is None:
-            unit = "sides" if phase == "programs" else "sim-s"
-            desc = "optimising" if phase == "programs" else "simulating"
-            bar = bars[phase] = tqdm(total=total or None, desc=desc, unit=unit,
-                                     dynamic_ncols=True, leave=True)
+            bar = bars[phase] = tqdm(total=total or None, desc="simulating", unit="sim-s",
+                                     dynamic_ncols=True, leave=True,
+                                     bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim-s "
+                                                "[{elapsed}<{remaining}{postfix}]")
         bar.n = done
+        if panels is not None:
+            bar.set_postfix_str(f"{panels} panels done", refresh=False)
         bar.refresh()
         if total and done >= total:
             bar.close()

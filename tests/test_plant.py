@@ -177,3 +177,23 @@ def test_linesim_run_writes_every_artefact(tmp_path, cache, monkeypatch, name, c
         returned = repo.execute("SELECT COUNT(*) FROM programs WHERE returned IS NOT NULL")
         assert returned.fetchone()[0] > 0
         repo.close()
+
+
+def test_interrupt_keeps_what_was_simulated(tmp_path, cache):
+    """Ctrl-C during the simulation: the run stops cleanly and writes every artefact."""
+    def progress(phase, done, total, panels=None):
+        if phase == "simulate" and done >= 900.0:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "out"
+    res = linesim.run("prototype", hours=1.0, warmup=0.1, out=out, cache=cache,
+                      progress=progress)
+    assert res.interrupted and res.kpis["interrupted"]
+    assert 900.0 <= res.kpis["simulated_seconds"] < 3600.0
+    con = sqlite3.connect(out / "results.sqlite")
+    status = json.loads(con.execute("SELECT value FROM run WHERE key = 'status'").fetchone()[0])
+    assert status == "interrupted"
+    assert con.execute("SELECT COUNT(*) FROM states").fetchone()[0] > 0
+    con.close()
+    assert (out / "report.html").is_file()
+    assert not list(out.rglob("*.tmp"))  # nothing half-written

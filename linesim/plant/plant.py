@@ -459,9 +459,18 @@ class Plant:
                 progress(env.now, done_count())
         self.end = env.now
 
-    def collect(self) -> dict[str, Any]:
-        """Close the record: the panels table, the conservation check, the end time."""
-        self.check_conservation()
+    def collect(self, *, interrupted: bool = False) -> dict[str, Any]:
+        """Close the record: the panels table, the conservation check, the end time.
+
+        After an interruption (Ctrl-C) the clock may have stopped inside a transition; the
+        check is then recorded as an event instead of raising, so that what was simulated
+        is still written."""
+        try:
+            self.check_conservation()
+        except ConservationError as exc:
+            if not interrupted:
+                raise
+            self.log.event(self.env.now, "plant", "interrupted", None, str(exc))
         self.log.close(self.end)
         for st in self.states.values():
             p = st.panel
