@@ -60,6 +60,9 @@ def plot_fig5_3(scenario: RobotScenario, run: RobotRun, frames: dict[str, pd.Dat
     for j, p in enumerate(scenario.panels):
         c = colors[j % len(colors)]
         x = panel_positions(frames["motion"], p.id, t, cfg=cfg)
+        left = frames["sides"].set_index("panel")["left"].get(p.id)
+        if left is not None and np.isfinite(left):
+            x = np.where(t <= left, x, np.nan)  # handed on by Conveyor 2: off the robot
         ax.plot(t, x, color=c, lw=1.6, label=f"$x_{{p,{j + 1}}}$ front ({p.id}, {p.length} m)")
         ax.plot(t, x - p.length, color=c, lw=1.2, ls="-.", label=f"$x_{{p,{j + 1}}} - L_{j + 1}$")
         for row in cams[cams["panel"] == p.id].itertuples():
