@@ -41,3 +41,4 @@ __all__ = [
     "GeneratorComparison",
     "SevenPhaseExample",
 ]
+from linesim.config.study import FactorsSpec, ScenarioSpec, StudyConfig  # noqa: E402,F401
