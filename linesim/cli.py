@@ -15,9 +15,7 @@ from linesim import __version__
 
 #: Subcommands planned but not yet part of this version, shown in ``--help`` so that
 #: users know where the tool is going rather than guessing.
-PLANNED = {
-    "sweep": "run a what-if study on Dask",
-}
+PLANNED: dict[str, str] = {}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -40,6 +38,41 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for name, path in res.files.items():
         print(f"  {name}: {path}")
     return 130 if res.interrupted else 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from linesim.config import ConfigError
+    from linesim.study import load_study, run_study
+
+    try:
+        study = load_study(args.study)
+        res = run_study(study, args.out, executor="serial" if args.serial else "dask",
+                        scheduler=args.scheduler, workers=args.workers,
+                        progress=not args.quiet, keep_runs=True if args.keep_runs else None)
+    except (ConfigError, FileNotFoundError, ValueError) as exc:
+        print(f"linesim sweep: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("linesim sweep: interrupted; the finished runs are in the store, the same "
+              "command resumes", file=sys.stderr)
+        return 130
+    cfg = study.config
+    sm = res.summary
+    print(f"{study.name}: {len(study.scenarios)} scenarios x {cfg.replications} replications;"
+          f" {res.executed} runs simulated now, {res.failed} failed; {res.wall_seconds:.1f} s")
+    from linesim.study.stats import rank
+
+    width = max(len(s.name) for s in study.scenarios)
+    print(f"{'scenario':{width}s}  " + "  ".join(f"{k:>28s}" for k in cfg.kpis))
+    for name in rank(sm, study.rank_by, cfg.rank_order):
+        cells = []
+        for k in cfg.kpis:
+            r = sm[(sm["scenario"] == name) & (sm["kpi"] == k)].iloc[0]
+            cells.append(f"{r['mean']:14.4g} ± {r['half_width']:<11.3g}")
+        print(f"{name:{width}s}  " + "  ".join(f"{c:>28s}" for c in cells))
+    for name, path in res.files.items():
+        print(f"  {name}: {path}")
+    return 1 if res.failed else 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -94,6 +127,20 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--no-cache", action="store_true", help="do not use the program cache")
     p_run.add_argument("--quiet", action="store_true", help="no progress bar")
     p_run.set_defaults(func=_cmd_run)
+
+    p_sw = sub.add_parser("sweep", help="run a what-if study (YAML) on Dask")
+    p_sw.add_argument("study", help="study file (e.g. experiments/lines_needed.yaml)")
+    p_sw.add_argument("--out", default=None,
+                      help="study folder (default: ./out/<study name>); rerun to resume")
+    p_sw.add_argument("--scheduler", default=None,
+                      help="address of an existing Dask scheduler (default: a local cluster)")
+    p_sw.add_argument("--workers", type=int, default=None,
+                      help="worker processes of the local cluster (default: cores)")
+    p_sw.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    p_sw.add_argument("--keep-runs", action="store_true",
+                      help="keep each run's full output in runs/<scenario>/<replication>/")
+    p_sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    p_sw.set_defaults(func=_cmd_sweep)
 
     p_rep = sub.add_parser("report", help="regenerate the report from a results store")
     p_rep.add_argument("dir", help="output folder of a run (holds results.sqlite)")

@@ -26,7 +26,7 @@ import yaml
 from pydantic import ValidationError
 
 from linesim.config import ConfigError, load_model
-from linesim.config.loader import _line_map
+from linesim.config.loader import _format, _line_map
 from linesim.config.plant import PlantLayout
 from linesim.config.study import StudyConfig
 
@@ -163,7 +163,8 @@ def load_study(path: str | os.PathLike) -> Study:
                    *((p, loc) for _, _, locs in specs for p, loc in locs.items())]:
         problem = _path_problem(base_data, p)
         if problem:
-            raise ConfigError(f"{where(*loc)}: {'.'.join(str(x) for x in loc[:-1])}: factor "
+            at = loc.index(p)
+            raise ConfigError(f"{where(*loc[:at + 1])}: {_format(loc[:at])}: factor "
                               f"{p!r} is not a layout parameter: {problem}")
 
     factor_paths: list[str] = []
