@@ -62,14 +62,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
           f" {res.executed} runs simulated now, {res.failed} failed; {res.wall_seconds:.1f} s")
     from linesim.study.stats import rank
 
-    width = max(len(s.name) for s in study.scenarios)
-    print(f"{'scenario':{width}s}  " + "  ".join(f"{k:>28s}" for k in cfg.kpis))
-    for name in rank(sm, study.rank_by, cfg.rank_order):
-        cells = []
+    order = rank(sm, study.rank_by, cfg.rank_order)
+    rows = [["scenario", *cfg.kpis]]
+    for name in order:
+        cells = [name]
         for k in cfg.kpis:
             r = sm[(sm["scenario"] == name) & (sm["kpi"] == k)].iloc[0]
-            cells.append(f"{r['mean']:14.4g} ± {r['half_width']:<11.3g}")
-        print(f"{name:{width}s}  " + "  ".join(f"{c:>28s}" for c in cells))
+            cells.append(f"{r['mean']:.4g} ± {r['half_width']:.2g}")
+        rows.append(cells)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    for r in rows:
+        print("  ".join(c.ljust(w) if i == 0 else c.rjust(w)
+                        for i, (c, w) in enumerate(zip(r, widths, strict=True))))
     for name, path in res.files.items():
         print(f"  {name}: {path}")
     return 1 if res.failed else 0

@@ -413,3 +413,25 @@ def test_paired_differences_skip_unpaired_and_failed():
     assert d["n"] == 1 and d["mean"] == 3.0  # only replication 0 is complete in both
     with pytest.raises(ValueError, match=r"baseline 'x' is not a scenario"):
         paired_differences(runs, ["k"], ["b", "s"], "x")
+
+
+def test_keep_runs_writes_each_run_workspace(tmp_path, program_cache):
+    path = write_study(tmp_path, """\
+        name: keep
+        base: prototype
+        factors:
+          grid:
+            buffer.policy: [fifo]
+        set: {source.count: 6}
+        replications: 1
+        horizon: 0.1
+        warmup: 0.02
+        kpis: [throughput.panels_per_hour]
+        keep_runs: true
+        """)
+    res = run_study(path, tmp_path / "o", executor="serial", progress=False,
+                    cache=program_cache, report=False)
+    ws = tmp_path / "o" / "runs" / "policy=fifo" / "0"
+    kpis = json.loads((ws / "kpis.json").read_text())
+    assert (ws / "results.sqlite").exists() and (ws / "report").is_dir()
+    assert kpis["throughput"]["panels_per_hour"] == res.runs["throughput.panels_per_hour"][0]

@@ -158,7 +158,8 @@ def run_study(
 
         keep_root = out_dir / "runs" if keep else None
         args = [(s, cache_path,
-                 None if keep_root is None else str(keep_root / s.scenario / str(s.replication)),
+                 None if keep_root is None else str(keep_root / _folder(s.scenario)
+                                                     / str(s.replication)),
                  study.config.run_workers) for s in todo]
         bar = _bar(progress, len(args), study.name)
         try:
@@ -217,6 +218,11 @@ def collect(study: Study, out_dir: Path, store: StudyStore | None = None) -> Stu
     return StudyResult(study, out_dir, runs, summary, diffs, executed=0, failed=failed)
 
 
+def _folder(name: str) -> str:
+    """A scenario's workspace folder name (grid names may hold any value's text)."""
+    return "".join("_" if c in '/\\:*?"<>|' else c for c in name)
+
+
 def _bar(progress, total: int, name: str) -> Callable[..., None]:
     if not progress:
         return lambda n, close=False: None
@@ -253,7 +259,7 @@ def _run_dask(args, on_result, bar, *, scheduler, workers, client) -> None:
         else:
             n = workers or os.cpu_count() or 1
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
+                                   dashboard_address=":0")
             client = Client(cluster)
     futures = {}
     try:

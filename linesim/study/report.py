@@ -73,7 +73,7 @@ def factor_plot(res: StudyResult, kpi: str, factor: str, path: Path) -> Path:
             (xpos[_label(sc.factors.get(factor))], row["mean"], row["half_width"]))
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     n_series = len(series)
-    width = 0.0 if numeric or n_series == 1 else 0.6 / n_series
+    width = 0.0 if numeric or n_series == 1 else 0.3 / n_series
     span = (max(xpos.values()) - min(xpos.values())) if numeric and len(xpos) > 1 else 1.0
     for i, (name, pts) in enumerate(series.items()):
         pts.sort()
@@ -103,7 +103,7 @@ def factor_plot(res: StudyResult, kpi: str, factor: str, path: Path) -> Path:
 def differences_plot(res: StudyResult, kpi: str, path: Path) -> Path:
     """Paired difference to the baseline per scenario, with its CI (horizontal bars)."""
     d = res.differences[res.differences["kpi"] == kpi]
-    fig, ax = plt.subplots(figsize=(6.4, 0.9 + 0.35 * max(len(d), 1)))
+    fig, ax = plt.subplots(figsize=(6.4, 1.4 + 0.35 * max(len(d), 1)))
     ys = list(range(len(d)))[::-1]
     es = [0.0 if not math.isfinite(h) else h for h in d["half_width"]]
     colors = ["tab:red" if s else "tab:gray" for s in d["significant"]]
@@ -112,9 +112,9 @@ def differences_plot(res: StudyResult, kpi: str, path: Path) -> Path:
     ax.scatter(d["mean"], ys, c=colors, zorder=3)
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_yticks(ys, list(d["scenario"]), fontsize=8)
-    ax.set_xlabel(f"{kpi}: scenario − {res.study.baseline}")
-    ax.set_title(f"paired differences to the baseline, {CONFIDENCE:.0%} CI "
-                 "(red: interval excludes 0)", fontsize=10)
+    ax.set_xlabel(f"{kpi}: scenario − baseline", fontsize=9)
+    ax.set_title(f"paired differences to {res.study.baseline}\n{CONFIDENCE:.0%} CI "
+                 "(red: excludes 0)", fontsize=9)
     ax.grid(True, axis="x", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
@@ -212,7 +212,7 @@ def write_study_report(res: StudyResult) -> Path:
 body {{ font-family: sans-serif; margin: 2em; max-width: 1100px; color: #222; }}
 table {{ border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.9em; }}
 th, td {{ border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }}
-th {{ background: #f0f0f0; }}
+th {{ background: #f0f0f0; overflow-wrap: anywhere; max-width: 12em; }}
 .meta th {{ display: none; }}
 .n {{ color: #888; font-size: 0.85em; }}
 .sig {{ font-weight: bold; color: #a00; }}
