@@ -10,7 +10,7 @@ description: >-
 base: envisaged
 factors:
   grid:
-    lines.0.count: [1, 2, 3, 4, 6, 8, 10]
+    lines.0.count: [1, 2, 3, 4, 6, 7, 8, 10]
 replications: 3
 seed: 2026
 horizon: 1.0        # h per run (the plant is in steady state after the warm-up)

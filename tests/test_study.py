@@ -143,7 +143,13 @@ def test_resume_skips_finished_runs(dask_study, tmp_path):
     # an interrupted sweep: drop two finished runs from the store; only those run again
     with sqlite3.connect(out / STORE_FILE) as db:
         db.execute("DELETE FROM runs WHERE scenario = 'fast_tool' AND replication IN (0, 2)")
-    third = run_study(path, out, executor="serial", progress=False, report=False)
+    # resumed on an existing cluster, by its scheduler address (``--scheduler``)
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster:
+        third = run_study(path, out, scheduler=cluster.scheduler_address, progress=False,
+                          report=False)
     assert third.executed == 2
     assert _full_kpis(third) == _full_kpis(first)
 
