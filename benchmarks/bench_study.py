@@ -1,12 +1,13 @@
 """Speed of study sweeps (issue #8): Dask speed-up over serial, and Dask's per-run overhead.
 
-1. A 16-run sweep (2 scenarios x 8 replications of the prototype plant, ~2 s runs) run
+1. A 16-run sweep (2 scenarios x 8 replications of the prototype plant, 0.4 h) run
    serially in this process and on a local Dask cluster of 2 workers, both from a program
    cache filled beforehand (so both do the same work: simulation only).  The speed-up is
    serial / Dask, with and without the cluster's start-up.
 2. The overhead Dask adds per run: 200 trivial tasks (a no-op) through ``client.submit`` +
    ``as_completed`` on 1 worker, and a 16-run sweep of trivial linesim runs (one panel,
-   0.02 h) on a 1-worker cluster against the same sweep serially.
+   0.02 h) on a 1-worker cluster against the same sweep serially.  Workers and this process
+   are warmed up by an untimed sweep first (imports, numba cache, program cache).
 
 Usage: ``PYTHONPATH=$PWD python benchmarks/bench_study.py [--runs 16] [--workers 2]``.
 The machine is shared: timings are noisy, compare the ratios measured in the same run.
@@ -36,10 +37,9 @@ SWEEP = """\
       scenarios:
         - {{name: fifo, set: {{buffer.policy: fifo}}}}
         - {{name: spt, set: {{buffer.policy: spt}}}}
-    set: {{source.count: 30}}
     replications: {reps}
     seed: 5
-    horizon: 0.3
+    horizon: 0.4
     warmup: 0.05
     kpis: [throughput.panels_per_hour, lead_time.mean]
     """
@@ -91,13 +91,14 @@ def main() -> None:
 
         t0 = time.perf_counter()
         cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
         client = Client(cluster)
         client.wait_for_workers(args.workers)
         t_start = time.perf_counter() - t0
-        # the workers import linesim and compile nothing (numba cache) on their first run;
-        # one untimed warm-up task per worker keeps that out of the figure
-        client.run(lambda: __import__("linesim.api"))
+        # a worker's first run imports the plant and loads the numba cache; an untimed sweep
+        # of trivial runs on every worker keeps that out of the figure
+        triv = _study(tmp, "trivial", args.runs // 2, TRIVIAL)
+        run_study(triv, tmp / "tw0", client=client, cache=cache, progress=False, report=False)
         t0 = time.perf_counter()
         par = run_study(study, tmp / "dask", client=client, cache=cache, progress=False,
                         report=False)
@@ -116,18 +117,18 @@ def main() -> None:
 
         # --- per-run overhead -------------------------------------------------------------
         cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
         client = Client(cluster)
         client.wait_for_workers(1)
-        client.run(lambda: __import__("linesim.api"))
+        run_study(triv, tmp / "tw1", client=client, cache=cache, progress=False,
+                  report=False)  # warm the worker (imports, numba cache), untimed
         t0 = time.perf_counter()
         futs = [client.submit(_noop, i, pure=False) for i in range(args.tasks)]
         for _ in as_completed(futs):
             pass
         t_noop = (time.perf_counter() - t0) / args.tasks
-        triv = _study(tmp, "trivial", args.runs // 2, TRIVIAL)
         run_study(triv, tmp / "tw", executor="serial", cache=cache, progress=False,
-                  report=False)  # programs of the one panel into the cache
+                  report=False)  # warm this process the same way
         t0 = time.perf_counter()
         run_study(triv, tmp / "ts", executor="serial", cache=cache, progress=False,
                   report=False)

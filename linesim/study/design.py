@@ -30,8 +30,6 @@ from linesim.config.loader import _format, _line_map
 from linesim.config.plant import PlantLayout
 from linesim.config.study import StudyConfig
 
-MISSING = object()
-
 
 @dataclass(frozen=True)
 class Scenario:

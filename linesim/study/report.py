@@ -18,7 +18,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
 
 from linesim.config.study import CONFIDENCE  # noqa: E402
 from linesim.study.stats import rank  # noqa: E402
