@@ -441,3 +441,52 @@ def test_keep_runs_writes_each_run_workspace(tmp_path, program_cache):
     kpis = json.loads((ws / "kpis.json").read_text())
     assert (ws / "results.sqlite").exists() and (ws / "report").is_dir()
     assert kpis["throughput"]["panels_per_hour"] == res.runs["throughput.panels_per_hour"][0]
+
+
+def _leaf_paths(data, prefix=""):
+    if isinstance(data, dict):
+        for k, v in data.items():
+            yield from _leaf_paths(v, f"{prefix}{k}.")
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            yield from _leaf_paths(v, f"{prefix}{i}.")
+    else:
+        yield prefix[:-1]
+
+
+def test_every_layout_parameter_is_a_factor_and_typos_are_not():
+    """Each leaf of the envisaged layout is a valid factor path; a one-letter typo in any
+    key is rejected with a message that names the section and the bad key."""
+    from linesim.api import resolve_layout
+    from linesim.study.design import _path_problem
+
+    base, _ = resolve_layout("envisaged")
+    data = base.model_dump(mode="json")
+    paths = [p for p in _leaf_paths(data) if p]
+    assert {"lines.0.count", "buffer.policy", "lines.0.robot.t_patch", "scanner.cycle",
+            "source.generator.density_median", "fidelity",
+            "optimizer.path.method"} <= set(paths)
+    rng = np.random.default_rng(0)
+    for p in paths:
+        assert _path_problem(data, p) is None, p
+    for p in rng.choice(paths, size=min(CASES, len(paths)), replace=False):
+        parts = p.split(".")
+        keys = [i for i, x in enumerate(parts) if not x.isdigit()]
+        i = int(rng.choice(keys))
+        bad = parts[i] + "x"
+        typo = ".".join([*parts[:i], bad, *parts[i + 1:]])
+        msg = _path_problem(data, typo)
+        assert msg is not None and f"no key {bad!r}" in msg, typo
+
+
+def test_store_columns(dask_study):
+    _, out, _ = dask_study
+    with sqlite3.connect(out / STORE_FILE) as db:
+        cols = [r[1] for r in db.execute("PRAGMA table_info(runs)")]
+        n = db.execute("SELECT COUNT(*) FROM runs WHERE status = 'complete'").fetchone()[0]
+        t_patch = dict(db.execute('SELECT scenario, "factor:lines.0.robot.t_patch" FROM runs'))
+    assert {"scenario", "replication", "seed", "status", "error", "wall_time", "factors",
+            "kpis", *KPIS, "factor:lines.0.robot.t_patch", "factor:buffer.policy"} <= set(cols)
+    assert n == 6 and t_patch == {"thesis_tool": 2.0, "fast_tool": 0.5}
+    pq = pd.read_parquet(out / "runs.parquet")
+    assert len(pq) == 6 and set(KPIS) <= set(pq.columns)
