@@ -13,9 +13,6 @@ from pathlib import Path
 
 from linesim import __version__
 
-#: Subcommands planned but not yet part of this version, shown in ``--help`` so that
-#: users know where the tool is going rather than guessing.
-PLANNED: dict[str, str] = {}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -113,7 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="linesim",
         description="Discrete-event simulator of wood-patching lines for shuttering panels.",
-        epilog="planned: " + "; ".join(f"{k} ({v})" for k, v in PLANNED.items()),
+        epilog="Shipped layouts: envisaged (default), prototype, fig5_3. "
+               "See README.md for the layout YAML and the results store.",
     )
     parser.add_argument("--version", action="version", version=f"linesim {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

@@ -197,3 +197,23 @@ def test_interrupt_keeps_what_was_simulated(tmp_path, cache):
     con.close()
     assert (out / "report.html").is_file()
     assert not list(out.rglob("*.tmp"))  # nothing half-written
+
+
+def test_axis_limits_reach_programs_and_positioning(cache):
+    """One ``limits`` setting drives the programs' predictions and the positioning itself."""
+    slow = {"x": {"v_max": 0.25, "a_max": 2.0, "j_max": 100.0},
+            "y": {"v_max": 0.125, "a_max": 0.7, "j_max": 36.0}}
+    data = layout("prototype").model_dump()
+    data["limits"] = slow
+    del data["optimizer"]["limits"]
+    lay = PlantLayout.model_validate(data)
+    assert lay.optimizer.limits == lay.limits
+    fast = linesim.run("prototype", hours=0.3, warmup=0.1, seed=1, cache=cache, report=False)
+    slowrun = linesim.run(lay, hours=0.3, warmup=0.1, seed=1, cache=cache, report=False)
+    d_fast = fast.tables["positioning"]["duration"].mean()
+    d_slow = slowrun.tables["positioning"]["duration"].mean()
+    assert d_slow > 1.5 * d_fast
+    data["optimizer"]["limits"] = {"x": slow["x"], "y": {"v_max": 0.5, "a_max": 2.896,
+                                                          "j_max": 144.8}}
+    with pytest.raises(ValueError, match="optimizer.limits differ from limits"):
+        PlantLayout.model_validate(data)

@@ -10,7 +10,7 @@ panels go to the outbound storage (OS), failures to rework or reject.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -225,8 +225,22 @@ class PlantLayout(Model):
     # plant-wide shift calendar (breaks) for every station without its own (issue #8)
     calendar: CalendarConfig = Field(default_factory=CalendarConfig)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _share_limits(cls, data: Any) -> Any:
+        """``limits`` (the robots' axis limits, chapter 6) also drive the programs' predicted
+        durations: copy them to ``optimizer.limits`` unless that is given explicitly."""
+        if isinstance(data, dict) and "limits" in data:
+            opt = data.get("optimizer")
+            if opt is None or (isinstance(opt, dict) and "limits" not in opt):
+                data = {**data, "optimizer": {**(opt or {}), "limits": data["limits"]}}
+        return data
+
     @model_validator(mode="after")
     def _check(self) -> PlantLayout:
+        if self.optimizer.limits != self.limits:
+            raise ValueError("optimizer.limits differ from limits; the programs' predicted "
+                             "durations must use the robots' axis limits: set limits only")
         names = [ln.name for ln in self.lines]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:

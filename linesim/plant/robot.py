@@ -154,30 +154,29 @@ Positioner = Callable[..., PositioningResultLike]
 
 def _default_positioner(mode: str, start: tuple[float, float], target: tuple[float, float],
                         *, panel_mass: float, panel_length: float, fidelity: str,
-                        rng: np.random.Generator, camera_dropout: float = 0.0
-                        ) -> PositioningResultLike:
+                        rng: np.random.Generator, params: Any = None) -> PositioningResultLike:
     from linesim.control import simulate_positioning
 
-    params = _dropout_params(camera_dropout) if camera_dropout > 0.0 else None
     return simulate_positioning(mode, start, target, panel_mass=panel_mass,
                                 panel_length=panel_length, fidelity=fidelity, rng=rng,
                                 params=params)
 
 
-_PARAMS_CACHE: dict[float, Any] = {}
+_PARAMS_CACHE: dict[tuple[str, float], Any] = {}
 
 
-def _dropout_params(dropout: float) -> Any:
-    """The default control parameters with camera samples lost at ``dropout`` (cached:
-    the control layer caches its packed parameters per params object)."""
-    if dropout not in _PARAMS_CACHE:
+def _control_params(limits: RobotLimits, dropout: float) -> Any:
+    """The control parameters for this robot: its axis limits (the trajectory generator's,
+    chapter 6) and camera samples lost at ``dropout``; the defaults otherwise.  Cached,
+    because the control layer caches its packed parameters per params object."""
+    key = (limits.model_dump_json(), dropout)
+    if key not in _PARAMS_CACHE:
         from linesim.config import ControlParams
 
         base = ControlParams()
-        _PARAMS_CACHE[dropout] = base.model_copy(
-            update={"camera": base.camera.model_validate(
-                {**base.camera.model_dump(), "dropout": dropout})})
-    return _PARAMS_CACHE[dropout]
+        camera = base.camera.model_validate({**base.camera.model_dump(), "dropout": dropout})
+        _PARAMS_CACHE[key] = base.model_copy(update={"camera": camera, "limits": limits})
+    return _PARAMS_CACHE[key]
 
 
 @dataclass
@@ -300,11 +299,13 @@ class Robot:
         self._ctrl: dict[str, bool] = {}
         self.log = log or EventLog()
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        if positioner is None and self.cfg.camera_dropout > 0.0:
-            dropout = self.cfg.camera_dropout
+        if positioner is None and (self.cfg.camera_dropout > 0.0
+                                   or self.limits != RobotLimits()):
+            # the positioning sub-simulation gets this robot's limits and camera faults
+            params = _control_params(self.limits, self.cfg.camera_dropout)
 
             def positioner(*args: Any, **kw: Any) -> PositioningResultLike:
-                return _default_positioner(*args, camera_dropout=dropout, **kw)
+                return _default_positioner(*args, params=params, **kw)
         self.positioner = positioner or _default_positioner
         self.avail = availability or Availability(env, self.log, f"{name}.flow", name, None,
                                                   None, np.random.default_rng(0))
