@@ -436,12 +436,23 @@ class Robot:
             ahead_rear = p.rear
 
     def _empty_move(self, machine: _Machine, y_to: float) -> float:
-        """Lateral move of a table without a panel: the y trajectory time (3.3.2.1)."""
-        dy = y_to - machine.y
+        """Lateral move of a table without a panel (to the feed-in position, or to Handover
+        Position 1 in Coupled Enter): a positioning action of the empty table, the first
+        mode of 5.2.1, through the control sub-simulation; returns its duration."""
+        y0 = machine.y
         machine.y = y_to
-        if dy == 0.0:
+        if y_to == y0:
             return 0.0
-        return p2p_duration_scalar(dy, *self._lim_y)
+        mode = "empty1" if machine is self.t1 else "empty2"
+        # (the panel arguments are not used for an empty table; nominal values keep the
+        # sub-simulation's input checks satisfied)
+        res = self.positioner(mode, (0.0, y0), (0.0, y_to), panel_mass=10.0, panel_length=2.0,
+                              fidelity=self.cfg.fidelity, rng=self.rng)
+        self.log.add("positioning", station=self.name, panel=None, side=None, step=-1,
+                     kind="empty", mode=mode, start=self.env.now, duration=res.duration,
+                     error_x=res.error_x, error_y=res.error_y, updates=res.updates)
+        machine.y = y_to + res.error_y
+        return float(res.duration)
 
     def _position(self, panel: PanelOnLine, step: RobotStep, index: int) -> Generator:
         """One positioning action through the control sub-simulation (issue #5), repeated
