@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
@@ -197,12 +197,13 @@ def test_geojson_round_trip_is_exact(panels, tmp_path):
 coord = st.floats(0.0, 0.5, allow_nan=False, allow_infinity=False, width=64)
 
 
-@settings(max_examples=100)
+@settings(max_examples=100, suppress_health_check=[HealthCheck.filter_too_much])
 @given(st.lists(st.tuples(coord, coord), min_size=3, max_size=40, unique=True))
 def test_any_float_coordinates_round_trip(points):
     hull = shapely.MultiPoint(points).convex_hull
-    if not isinstance(hull, Polygon) or hull.area <= 0:
-        return
+    # a defect is a valid polygon of physical size: hulls of nearly collinear points with
+    # subnormal coordinates are degenerate for GEOS (self-intersections at 1e-313 m)
+    assume(isinstance(hull, Polygon) and hull.is_valid and hull.area > 1e-12)
     outline = rectangle_outline(1.0, 1.0)
     p = Panel("P1", 1.0, 1.0, 0.02, 8.0, outline, (Defect("d0", hull, DefectKind.ROT),))
     text = json.dumps(side_to_geojson(p, "top"))
