@@ -586,6 +586,26 @@ class Robot:
         self.log.add("patches", station=self.name, panel=panel.id, side=panel.job.side, order=step.patch,
                      x=x_pi, y=y_pi, done_by=done_by, start=t0, end=self.env.now)
 
+    def _position_and_patch(self, m: _Machine, panel: PanelOnLine, until: StepKind,
+                            position: IntEnum, patch: IntEnum, done_by: str) -> Generator:
+        """A Position State and its Patch State (5.1), alternating through the program until
+        the panel is positioned at the special position ``until`` (HO1, HO2 or Move-Out);
+        returns that step.  A diverted panel skips its remaining patches."""
+        while True:
+            self._skip(panel, until)
+            m.enter(position)
+            i = panel.next_step
+            step = panel.job.steps[i]
+            if not (yield from self._position(panel, step, i)):
+                self._divert(panel, step, i)
+            if step.kind == until:
+                return step
+            panel.next_step += 1
+            if panel.job.diverted is not None:
+                continue
+            m.enter(patch)
+            yield from self._patch(m, panel, step, done_by)
+
     # -- XY-Table 1 (5.1) -------------------------------------------------------------
     def _table1(self) -> Generator:
         m, cfg, env = self.t1, self.cfg, self.env
@@ -637,20 +657,8 @@ class Robot:
                 lambda: self.t2.state in (Table2State.IDLE, Table2State.MOVE_OUT))
             yield from m.set_elevated(True)
             # Position / Patch States until Handover Position 1
-            while True:
-                self._skip(panel, "ho1")
-                m.enter(Table1State.POSITION)
-                i = panel.next_step
-                step = panel.job.steps[i]
-                if not (yield from self._position(panel, step, i)):
-                    self._divert(panel, step, i)
-                if step.kind == "ho1":
-                    break
-                panel.next_step += 1
-                if panel.job.diverted is not None:
-                    continue
-                m.enter(Table1State.PATCH)
-                yield from self._patch(m, panel, step, "table1")
+            step = yield from self._position_and_patch(
+                m, panel, "ho1", Table1State.POSITION, Table1State.PATCH, "table1")
             # Position State, state action 1: HO1 and XY-Table 2 idle -> send HO1
             yield from self.wait_until(lambda: self.t2.state == Table2State.IDLE
                                        and self.t2.panel is None and self._ho1_request is None
@@ -687,21 +695,9 @@ class Robot:
             self._ho1_request = None
             panel.next_step += 1  # HO1 marked
             # Coupled Position / Coupled Patch until Handover Position 2
-            while True:
-                self._skip(panel, "ho2")
-                m.enter(Table2State.COUPLED_POSITION)
-                i = panel.next_step
-                step = panel.job.steps[i]
-                if not (yield from self._position(panel, step, i)):
-                    self._divert(panel, step, i)
-                self.t1.y = panel.y
-                if step.kind == "ho2":
-                    break
-                panel.next_step += 1
-                if panel.job.diverted is not None:
-                    continue
-                m.enter(Table2State.COUPLED_PATCH)
-                yield from self._patch(m, panel, step, "coupled")
+            yield from self._position_and_patch(
+                m, panel, "ho2", Table2State.COUPLED_POSITION, Table2State.COUPLED_PATCH,
+                "coupled")
             self._t1_release = True
             self.changed()
             # Coupled Exit State: hold HO2 until XY-Table 1 is lowered
@@ -710,20 +706,8 @@ class Robot:
                                        and not self.t1.elevated)
             panel.next_step += 1  # HO2 marked
             # Position / Patch States until the Move-Out Position
-            while True:
-                self._skip(panel, "move_out")
-                m.enter(Table2State.POSITION)
-                i = panel.next_step
-                step = panel.job.steps[i]
-                if not (yield from self._position(panel, step, i)):
-                    self._divert(panel, step, i)
-                if step.kind == "move_out":
-                    break
-                panel.next_step += 1
-                if panel.job.diverted is not None:
-                    continue
-                m.enter(Table2State.PATCH)
-                yield from self._patch(m, panel, step, "table2")
+            yield from self._position_and_patch(
+                m, panel, "move_out", Table2State.POSITION, Table2State.PATCH, "table2")
             yield from self.wait_until(lambda: panel.rear >= cfg.x_lb21 - POSITION_TOLERANCE)
             panel.next_step += 1
             if self.outfeed:  # Conveyor 2 still holds the previous panel: blocked
