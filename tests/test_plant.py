@@ -217,3 +217,12 @@ def test_axis_limits_reach_programs_and_positioning(cache):
                                                           "j_max": 144.8}}
     with pytest.raises(ValueError, match="optimizer.limits differ from limits"):
         PlantLayout.model_validate(data)
+
+
+def test_panels_horizon_stops_when_that_many_have_left(cache):
+    res = linesim.run("prototype", panels=6, warmup=0.0, cache=cache, report=False)
+    fates = res.tables["panels"]["fate"].value_counts().to_dict()
+    left = sum(fates.get(k, 0) for k in ("outbound", "reject", "rework"))
+    assert left == 6
+    last = res.tables["panels"]["finished"].max()
+    assert res.kpis["simulated_seconds"] == pytest.approx(last)

@@ -99,7 +99,7 @@ class Line:
         self.robots: list[tuple[Robot, str]] = []
         self.turners: list[Turner] = []
         self.stations: list[Any] = []
-        for i, st in enumerate(cfg.stations, 1):
+        for st in cfg.stations:
             if isinstance(st, RobotStation):
                 rcfg = (st.robot or cfg.robot).model_copy(update={"fidelity": plant.fidelity})
                 rname = f"{name}.robot{len(self.robots) + 1}"
@@ -116,7 +116,6 @@ class Line:
                 turner = Turner(self, f"{name}.turner{len(self.turners) + 1}", st)
                 self.turners.append(turner)
                 self.stations.append(turner)
-            del i
         # connect each station to the next one (the last to the outbound storage)
         for k, st in enumerate(self.stations):
             nxt = self.stations[k + 1] if k + 1 < len(self.stations) else None
@@ -287,6 +286,8 @@ class Plant:
         self.log = log or EventLog()
         self.check = check
         self.ledger = Ledger()
+        self._stop: simpy.Event = self.env.event()
+        self._stop_after: int | None = None
         self.states: dict[str, PanelState] = {}
         seeds = np.random.SeedSequence(self.seed).spawn(3 + len(layout.lines))
         self.rng_source = np.random.default_rng(seeds[0])
@@ -337,8 +338,15 @@ class Plant:
         else:
             self.ledger.rework += 1
         self.log.event(self.env.now, "plant", fate, state.panel.id, reason or "")
+        if (self._stop_after is not None and not self._stop.triggered
+                and self._done_count() >= self._stop_after):
+            self._stop.succeed()
         if self.check:
             self.check_conservation()
+
+    def _done_count(self) -> int:
+        """Panels that have left the plant: outbound, rejected or diverted to rework."""
+        return self.ledger.out + self.ledger.rejected + self.ledger.rework
 
     def census(self) -> int:
         """Panels physically held by the stations (everything between scanner and OS)."""
@@ -439,18 +447,14 @@ class Plant:
             step: float = 60.0) -> None:
         """Run until simulated time ``until`` [s] or ``panels`` panels have finished."""
         env = self.env
-        stop = env.event()
-        done_count = lambda: self.ledger.out + self.ledger.rejected + self.ledger.rework  # noqa: E731
-
-        if panels is not None:
-            def _watch() -> Generator:
-                while done_count() < panels:
-                    yield env.timeout(1.0)
-                stop.succeed()
-            env.process(_watch())
-        horizon = math.inf if until is None else until
         if until is None and panels is None:
             raise ValueError("run needs until (seconds) or panels")
+        self._stop = stop = env.event()
+        self._stop_after = panels  # finish() triggers ``stop`` when this many are done
+        done_count = self._done_count
+        if panels is not None and done_count() >= panels:
+            stop.succeed()
+        horizon = math.inf if until is None else until
         t = env.now
         while not stop.triggered and t < horizon:
             t = min(horizon, t + step)
