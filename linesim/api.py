@@ -81,13 +81,16 @@ class RunResult:
     interrupted: bool = False
 
 
-def make_panels(layout: PlantLayout, n: int, seed: int):
-    """The panels of the inbound storage: synthetic (seeded) or read from the layout's file."""
+def make_panels(layout: PlantLayout, n: int, seed: int, base: Path | None = None):
+    """The panels of the inbound storage: synthetic (seeded) or read from the layout's file
+    (a relative ``source.path`` is relative to the layout file's folder ``base``)."""
     from linesim.panels import PanelStream, read_jsonl
 
     src = layout.source
     if src.kind == "file":
         path = Path(src.path)  # type: ignore[arg-type]
+        if not path.is_absolute() and base is not None and (base / path).exists():
+            path = base / path
         if path.suffix == ".geojson":
             from linesim.panels import read_geojson
 
@@ -182,7 +185,8 @@ def run(
     report_cb = _progress(progress)
 
     n = _panel_count(layout, hz.hours, hz.panels)
-    plist = make_panels(layout, n, layout.seed)
+    base = Path(source).parent if source != "<layout>" else None
+    plist = make_panels(layout, n, layout.seed, base)
     corrupt: set[str] = set()  # drawn by the plant as panels arrive (source.corrupt_share)
     sides = sorted({st.side for ln in layout.lines for st in ln.stations
                     if getattr(st, "kind", "") == "robot"})

@@ -226,3 +226,20 @@ def test_panels_horizon_stops_when_that_many_have_left(cache):
     assert left == 6
     last = res.tables["panels"]["finished"].max()
     assert res.kpis["simulated_seconds"] == pytest.approx(last)
+
+
+def test_panel_file_source(tmp_path, cache):
+    """A layout whose panels come from a JSON Lines file, relative to the layout."""
+    import numpy as np
+
+    from linesim.panels import generate_panels, write_jsonl
+
+    panels = generate_panels(8, np.random.default_rng(9))
+    write_jsonl(panels, tmp_path / "panels.jsonl")
+    (tmp_path / "plant.yaml").write_text(
+        "kind: plant\nsource: {kind: file, path: panels.jsonl}\nhorizon: {hours: 1.0, "
+        "warmup: 0.0}\nlines:\n  - stations: [{kind: robot, side: top}]\n")
+    res = linesim.run(tmp_path / "plant.yaml", cache=cache, report=False)
+    got = res.tables["panels"]
+    assert sorted(got["panel"]) == sorted(p.id for p in panels)
+    assert set(got["fate"]) <= {"outbound", "reject"}
