@@ -196,10 +196,28 @@ class ControllerParams(Model):
     velocity_kp_x: float = Field(100.0, ge=0, description="[1/s] times nominal mass (tuned)")
     velocity_ki_x: float = Field(900.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
     feedforward_x: float = Field(1.0, ge=0, le=2, description="share of inertia FF (tuned)")
-    position_gain_y: float = Field(40.0, gt=0, description="K_y [1/s] (tuned)")
-    velocity_kp_y: float = Field(25.0, ge=0, description="[1/s] times nominal mass (tuned)")
-    velocity_ki_y: float = Field(200.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
+    # Lateral lag (6.2, 6.3: "a lag error of approximately 0.05 s in tracking the velocity
+    # trajectory", with "a maximum overshoot of 2 mm").  In the cascade of Figure 4.1,
+    # v_ref = k_v v_t - K (y_r - y_t), the position response to the trajectory has the
+    # low-frequency group delay (1 - k_v) / K whatever the velocity loop (it only shapes
+    # the damping).  With the full v_t of Figure 4.1 (k_v = 1) the loop is type 2: it has
+    # no lasting lag, and a velocity lag made by a slow velocity loop must be caught up,
+    # which shows as 10-30 mm of overshoot at 50 ms.  A lag without overshoot needs
+    # k_v < 1: k_v = 0 and K_y = 20 1/s give 1/K = 50 ms (46-49 ms measured on the move of
+    # Figure 6.3, overshoot < 0.1 mm); the velocity loop (PI with the feedforward of the
+    # differentiated reference) is made fast against the 20 ms actuator lag so that the
+    # position loop stays well damped.  Assumption: the thesis names the lag, not the
+    # structure behind it; k_v = 1, K_y = 40 restores Figure 4.1 verbatim (no lag).
+    position_gain_y: float = Field(20.0, gt=0, description="K_y [1/s], lag 1/K_y (tuned)")
+    velocity_kp_y: float = Field(70.0, ge=0, description="[1/s] times nominal mass (tuned)")
+    velocity_ki_y: float = Field(800.0, ge=0, description="[1/s^2] times nominal mass (tuned)")
     feedforward_y: float = Field(0.5, ge=0, le=2, description="share of inertia FF (tuned)")
+    velocity_feedforward_x: float = Field(
+        1.0, ge=0, le=1, description="k_v,x: share of v_t in v_ref (Figure 4.1: 1)"
+    )
+    velocity_feedforward_y: float = Field(
+        0.0, ge=0, le=1, description="k_v,y: share of v_t in v_ref (6.2/6.3 lag, tuned)"
+    )
     nominal_panel_mass: float = Field(10.0, gt=0, description="m_p [kg] in the FF, ch. 6")
     encoder_resolution_x: float = Field(
         5.4e4, gt=0, description="rho_xr [1/m] = 4096 i_x / (2 pi r_r), ch. 6"

@@ -102,7 +102,9 @@ P_CLAT = 56  # its damping [N s/m]
 P_DY2 = 57  # initial y of slide 2 minus slide 1 while coupled [m]
 P_CAM_DROP = 58  # probability that a camera sample is lost (issue #8 fault; 0: none)
 P_CAM_SEED = 59  # seed of the lost-sample draws (an integer < 2**53, stored exactly)
-N_P = 60
+P_KVX = 60  # share of v_t in the velocity reference, x (1: Figure 4.1 verbatim)
+P_KVY = 61  # the same, y
+N_P = 62
 
 # --- per-table parameter indices (rows: table 1, table 2) --------------------------------
 T_FS = 0  # breakaway force [N]
@@ -391,8 +393,9 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 status = OK
             else:
                 positioned = False
-        # ---- position controllers (Figure 4.1): v_ref = v_t - e_v, e_v = K (x_r - x_t) -
-        vref_x = vt - p[P_KX] * (xr_meas - xt)
+        # ---- position controllers (Figure 4.1): v_ref = k_v v_t - e_v, e_v = K (x_r - x_t);
+        # k_v = 1 is Figure 4.1, k_v < 1 gives the lag (1 - k_v) / K of 6.2/6.3 (y default)
+        vref_x = p[P_KVX] * vt - p[P_KX] * (xr_meas - xt)
         aff_x = (vref_x - vref_x_prev) / ts  # numerical differentiation (4.1)
         vref_x_prev = vref_x
 
@@ -417,7 +420,7 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
                 ix[i] = ix_new
             m_cmd[i] = u * r
             # y: both tables follow the same trajectory independently (4.1)
-            vref_y[i] = vyt - p[P_KY] * (y_meas[i] - yt)
+            vref_y[i] = p[P_KVY] * vyt - p[P_KY] * (y_meas[i] - yt)
             aff_y = (vref_y[i] - vref_y_prev[i]) / ts
             vref_y_prev[i] = vref_y[i]
             ey = vref_y[i] - vys[i]
