@@ -218,6 +218,25 @@ class ControllerParams(Model):
     velocity_feedforward_y: float = Field(
         0.0, ge=0, le=1, description="k_v,y: share of v_t in v_ref (6.2/6.3 lag, tuned)"
     )
+    # Master-slave in x (4.1, 6.2: the torques' "sign is always the same, meaning the rubber
+    # belts cooperate").  The belts carry one panel, so their velocities differ only by the
+    # slip-rate difference of the two belt contacts (5.3).  Two independent PI controllers
+    # (Figure 4.1 verbatim, both shares 0) integrate that difference into a torque pair
+    # acting against each other, k_i m r ~ 6 % of M_n per mm of slip difference, which
+    # lasts at rest, and their P parts react to it with k_p m r ~ 7 % of M_n per cm/s:
+    # opposite signs up to 4-6 % of M_n over 150 seeded moves (none with slip switched
+    # off, so neither stiction nor the feedforward split causes them).  Torque sharing
+    # (assumption, the thesis gives no detail beyond 4.1): the slave keeps the master's
+    # reference and its own velocity feedback, but takes the master's integral part and
+    # the given share of the master's velocity error in its P part, so the torques differ
+    # by at most (1 - share_p) k_p m r |v_r,1 - v_r,2|; 0.75 leaves opposite signs only
+    # within about 1 % of M_n at the zero crossings of braking.  Both 1: a torque copy.
+    slave_integral_share: float = Field(
+        1.0, ge=0, le=1, description="share of the master's integral in the slave's (6.2)"
+    )
+    slave_proportional_share: float = Field(
+        0.75, ge=0, le=1, description="share of the master's velocity error in the slave's P"
+    )
     nominal_panel_mass: float = Field(10.0, gt=0, description="m_p [kg] in the FF, ch. 6")
     encoder_resolution_x: float = Field(
         5.4e4, gt=0, description="rho_xr [1/m] = 4096 i_x / (2 pi r_r), ch. 6"

@@ -104,7 +104,9 @@ P_CAM_DROP = 58  # probability that a camera sample is lost (issue #8 fault; 0: 
 P_CAM_SEED = 59  # seed of the lost-sample draws (an integer < 2**53, stored exactly)
 P_KVX = 60  # share of v_t in the velocity reference, x (1: Figure 4.1 verbatim)
 P_KVY = 61  # the same, y
-N_P = 62
+P_SLAVE_I = 62  # share of the master's integral in the slave's x velocity controller
+P_SLAVE_P = 63  # share of the master's velocity error in the slave's proportional part
+N_P = 64
 
 # --- per-table parameter indices (rows: table 1, table 2) --------------------------------
 T_FS = 0  # breakaway force [N]
@@ -404,13 +406,27 @@ def run_action(mode: int, x_start: float, y_start: float, x_goal: float, y_goal:
         if coupled:
             v_belt[other] = vq + eps_d[master] - eps_d[other]
         # ---- velocity controllers: PI + feedforward; master-slave in x (4.1) -----------
+        e_master = 0.0  # the master's velocity error and integral part of this step
+        i_master = 0.0
         for i in range(2):
             active = i == master or coupled
             if not active:
                 continue
-            # x: the slave gets the master's reference v_t,1 - e_v,1
+            # x: the slave gets the master's reference v_t,1 - e_v,1 (4.1) and shares the
+            # master's torque (ControllerParams.slave_integral_share / _proportional_share):
+            # the integral part wholly, so that the slip difference of the belts is not
+            # integrated into a torque pair working against each other (6.2), and most of
+            # the proportional part; coupled => master = 0 comes first in this loop
             e = vref_x - v_belt[i]
-            u = mnom_x * (p[P_KFFX] * aff_x + p[P_KPX] * e + ix[i])
+            if coupled and i == other:
+                i_part = ix[i] + p[P_SLAVE_I] * (i_master - ix[i])
+                e_p = e + p[P_SLAVE_P] * (e_master - e)
+            else:
+                i_part = ix[i]
+                e_p = e
+                e_master = e
+                i_master = ix[i]
+            u = mnom_x * (p[P_KFFX] * aff_x + p[P_KPX] * e_p + i_part)
             ix_new = ix[i] + p[P_KIX] * e * ts
             if abs(u) > f_lim_x:
                 u = np.copysign(f_lim_x, u)

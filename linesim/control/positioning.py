@@ -146,6 +146,8 @@ def _pack(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...], tuple[f
     p[K.P_KFFY] = c.feedforward_y
     p[K.P_KVX] = c.velocity_feedforward_x
     p[K.P_KVY] = c.velocity_feedforward_y
+    p[K.P_SLAVE_I] = c.slave_integral_share
+    p[K.P_SLAVE_P] = c.slave_proportional_share
     p[K.P_MPNOM] = c.nominal_panel_mass
     p[K.P_QX] = 1.0 / c.encoder_resolution_x
     p[K.P_QY] = 1.0 / c.encoder_resolution_y
