@@ -265,22 +265,80 @@ def test_action_ends_only_after_a_confirming_sample_and_settling():
 # coupled positioning (4.1, 6.2)
 
 
-def test_coupled_tables_never_push_against_each_other_in_x():
-    rng = np.random.default_rng(13)
-    for _ in range(CASES):
+# Noise floor of the torque-sign check.  With torque sharing (ControllerParams) the belt
+# torques differ only by the slave's own-velocity reaction, |M_1 - M_2| <= (1 - s_p) k_p
+# m_nom r |v_r,1 - v_r,2| (checked below), and the belt velocities differ only by the
+# slip-rate difference of the two contacts, below 2 cm/s for the heaviest panel at half
+# pressure.  A pair of opposite sign straddles zero, so its smaller torque is at most half
+# the difference: 0.5 * 0.25 * 100 * 16.6 kg * 0.036 m * 0.02 m/s = 0.15 N m = 1.7 % M_n.
+SIGN_FLOOR = 0.02 * M_N
+
+
+def _coupled_cases(rng: np.random.Generator, n: int, controller: dict | None = None):
+    for _ in range(n):
         case = _random_move(rng, "coupled")
         case["params"] = ControlParams(
             slip={"clamping_pressure": rng.uniform(0.5, 1.0)},
             friction_x={"table2_scale": rng.uniform(0.8, 1.2)},
+            controller=controller or {},
         )
-        d = _run(case, rng=rng, record=True).trace
+        yield case, _run(case, rng=rng, record=True).trace
+
+
+def test_coupled_tables_never_push_against_each_other_in_x():
+    # 6.2: "their sign is always the same, meaning the rubber belts cooperate"; opposite
+    # signs only as the two torques cross zero together, within the noise floor
+    n_opposite = 0
+    for _, d in _coupled_cases(np.random.default_rng(13), CASES):
         m1, m2 = d.M_r1.values, d.M_r2.values
-        # opposite signs only around zero crossings, where the smaller torque is tiny;
-        # the tables never work against each other with a significant torque (6.2)
         opposite = m1 * m2 < 0.0
-        assert np.all(np.minimum(np.abs(m1), np.abs(m2))[opposite] < 0.1 * M_N)
+        n_opposite += opposite.sum()
+        assert np.all(np.minimum(np.abs(m1), np.abs(m2))[opposite] <= SIGN_FLOOR)
         f1, f2 = d.F_r1.values, d.F_r2.values
         assert np.all(f1 * f2 >= 0.0)
+    assert n_opposite <= 1e-3 * CASES * 1000  # a few ms per action at most
+
+
+def test_coupled_torque_difference_is_bounded_by_the_belt_velocity_difference():
+    c = ControlParams().controller
+    tb = ControlParams().table
+    m_nom = tb.inertia_x / tb.belt_radius**2 + c.nominal_panel_mass / 2  # per table
+    gain = (1.0 - c.slave_proportional_share) * c.velocity_kp_x * m_nom * tb.belt_radius
+    for _, d in _coupled_cases(np.random.default_rng(31), max(CASES // 3, 3)):
+        # the slave's integral part is the master's, its P part mostly the master's; the
+        # actuator lag and the saturation do not widen a difference
+        dm = np.abs(d.M_r1.values - d.M_r2.values)
+        dv = np.abs(d.v_r1.values - d.v_r2.values)
+        assert dm.max() <= gain * dv.max() * (1 + 1e-9) + 1e-12
+        assert dm.max() > 0.0  # the slip differences do show
+    # without slip the belts run at one speed and the torques are the same
+    no_slip = ControlParams(slip={"enabled": False}, friction_x={"table2_scale": 1.2})
+    d = simulate_positioning("coupled", (0.6, 0.1), (1.4, 0.4), panel_mass=20.0,
+                             panel_length=2.5, params=no_slip, record=True).trace
+    assert np.array_equal(d.M_r1.values, d.M_r2.values)
+
+
+def test_coupled_tables_hold_no_torque_pair_at_rest():
+    # two independent velocity PI controllers (Figure 4.1 verbatim, no torque sharing)
+    # integrate the belts' slip difference into a pair of torques held against each other
+    # at rest; with the shared integral part the tables hold the same torque
+    rng = np.random.default_rng(37)
+    seeds = rng.integers(2**31, size=6)
+    verbatim = {"slave_integral_share": 0.0, "slave_proportional_share": 0.0}
+    pairs = {}
+    for name, ctrl in (("sharing", {}), ("verbatim", verbatim)):
+        pairs[name] = []
+        for seed in seeds:
+            r = np.random.default_rng(seed)
+            xs, xg = r.uniform(0.5, 1.5, 2)
+            params = ControlParams(slip={"clamping_pressure": 0.5}, controller=ctrl)
+            d = simulate_positioning("coupled", (xs, 0.2), (xg, 0.3), panel_mass=20.0,
+                                     panel_length=2.5, params=params, rng=r,
+                                     record=True).trace
+            assert abs(d.v_r1.iloc[-1]) < 1e-3  # at rest (held by stiction or creeping)
+            pairs[name].append(abs(d.M_r1.iloc[-1] - d.M_r2.iloc[-1]))
+    assert max(pairs["sharing"]) < 1e-6 * M_N
+    assert max(pairs["verbatim"]) > 0.02 * M_N
 
 
 def test_master_slave_velocities_agree_up_to_slip():
@@ -289,6 +347,77 @@ def test_master_slave_velocities_agree_up_to_slip():
     # x_r2 = x_p - eps_2 and x_r1 = x_p - eps_1 (5.3): the belts differ only by the slip
     assert np.allclose(d.x_r1 - d.x_r2, d.eps_x2 - d.eps_x1, atol=1e-12)
     assert np.max(np.abs(d.x_r1 - d.x_r2)) < 1e-3
+
+
+# ---------------------------------------------------------------------------------------
+# lateral tracking (6.2, 6.3: velocity lag about 0.05 s, overshoot at most 2 mm)
+
+FIG_6_3_LIMITS = {"v_max": 0.400, "a_max": 1.655, "j_max": 82.750}  # caption of Figure 6.3
+
+
+def _velocity_lag(t: np.ndarray, v_ref: np.ndarray, v: np.ndarray) -> float:
+    """The shift [s] of the reference that best matches the velocity (least squares)."""
+    shifts = np.arange(-50, 121) * 1e-3
+    cost = [np.sum((v - np.interp(t - s, t, v_ref, left=0.0)) ** 2) for s in shifts]
+    return float(shifts[int(np.argmin(cost))])
+
+
+@pytest.mark.parametrize("k_v, gain", [(0.0, 20.0), (0.5, 20.0), (0.25, 15.0), (1.0, 40.0)])
+@pytest.mark.parametrize("mode", ["table1", "coupled", "empty2"])
+def test_lateral_lag_is_the_group_delay_of_the_cascade(k_v, gain, mode):
+    # v_ref = k_v v_t - K (y_r - y_t) around any velocity loop of unit static gain: the
+    # position's low-frequency delay is (1 - k_v) / K, i.e. the area between trajectory
+    # and position is (1 - k_v) / K times the distance (linear model: viscous friction)
+    params = ControlParams(
+        limits={"y": FIG_6_3_LIMITS}, friction_y={"model": "viscous"},
+        slip={"enabled": False}, camera={"enabled": False},
+        controller={"velocity_feedforward_y": k_v, "position_gain_y": gain},
+    )
+    d = simulate_positioning(mode, (0.3, 0.05), (0.31, 0.25), params=params,
+                             record=True).trace
+    col = "y_r2" if mode == "empty2" else "y_r1"
+    area = np.sum(d.y_t.values - d[col].values) * params.controller.sample_time
+    assert area / 0.2 == pytest.approx((1.0 - k_v) / gain, abs=5e-4)
+
+
+def test_figure_6_3_move_lags_about_50ms_without_overshoot():
+    params = ControlParams(limits={"y": FIG_6_3_LIMITS}, camera={"enabled": False})
+    r = simulate_positioning("coupled", (1.1, 0.05), (1.6, 0.25), panel_length=3.0,
+                             params=params, rng=np.random.default_rng(62), record=True)
+    d = r.trace
+    t = d.t.values
+    for i in (1, 2):
+        v = d[f"vy_r{i}"].values
+        assert 0.04 <= _velocity_lag(t, d.vy_t.values, v) <= 0.06  # "approximately 0.05 s"
+        # at half the cruise velocity, accelerating and braking
+        half = 0.5 * FIG_6_3_LIMITS["v_max"]
+        k_ref, k = np.argmax(d.vy_t.values >= half), np.argmax(v >= half)
+        assert 0.04 <= t[k] - t[k_ref] <= 0.06
+        assert np.max(d[f"y_r{i}"].values) - 0.25 <= 2e-3  # 6.3: overshoot at most 2 mm
+    assert abs(r.error_y) <= TOL
+    # Figure 4.1 verbatim (the full v_t in the velocity reference) has no such lag
+    verbatim = ControlParams(limits={"y": FIG_6_3_LIMITS}, camera={"enabled": False},
+                             controller={"velocity_feedforward_y": 1.0,
+                                         "position_gain_y": 40.0})
+    d = simulate_positioning("coupled", (1.1, 0.05), (1.6, 0.25), panel_length=3.0,
+                             params=verbatim, rng=np.random.default_rng(62),
+                             record=True).trace
+    assert abs(_velocity_lag(d.t.values, d.vy_t.values, d.vy_r1.values)) < 0.01
+
+
+def test_lateral_overshoot_at_most_2mm_over_seeded_moves():
+    # 6.3: "a maximum overshoot of 2 mm over the nominal target value", full limits
+    rng = np.random.default_rng(41)
+    for _ in range(max(CASES // 2, 5)):
+        case = _random_move(rng)
+        d = _run(case, rng=rng, record=True).trace
+        (_, y0), (_, y1) = case["start"], case["target"]
+        s = np.sign(y1 - y0)
+        for col in ("y_r1", "y_r2"):
+            y = d[col].dropna().values
+            if y.size == 0:  # an inactive table
+                continue
+            assert np.max(s * (y - y1)) <= 2e-3, (case, col)
 
 
 # ---------------------------------------------------------------------------------------
