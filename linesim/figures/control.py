@@ -145,16 +145,32 @@ def _coupled_figure(d: pd.DataFrame, axis: str):
     return fig, axs
 
 
+def velocity_lag(t: np.ndarray, v_ref: np.ndarray, v: np.ndarray) -> float:
+    """The shift [s] of ``v_ref`` that matches ``v`` best in least squares (6.2, 6.3)."""
+    shifts = np.arange(-50, 151) * 1e-3
+    cost = [np.sum((v - np.interp(t - s, t, v_ref, left=0.0)) ** 2) for s in shifts]
+    return float(shifts[int(np.argmin(cost))])
+
+
 @figure("fig6_2", "Coupled positioning, longitudinal direction (Figure 6.2)")
 def fig6_2(out: Path) -> list[Path]:
-    fig, axs = _coupled_figure(coupled_experiment(), "x")
+    d = coupled_experiment()
+    fig, axs = _coupled_figure(d, "x")
+    m1, m2 = d.M_r1.values, d.M_r2.values
+    axs[2].text(0.3, 0.08, rf"max $|M_{{r,1}}-M_{{r,2}}|$ = {np.max(np.abs(m1 - m2)):.3f} N m, "
+                f"opposite signs in {int(np.sum(m1 * m2 < 0))} of {len(m1)} steps",
+                transform=axs[2].transAxes, fontsize=8)
     axs[0].set_title("Coupled positioning in x, 1.1 m to 1.6 m (master-slave)")
     return [_save(fig, out, "fig6_2")]
 
 
 @figure("fig6_3", "Coupled positioning, lateral direction (Figure 6.3)")
 def fig6_3(out: Path) -> list[Path]:
-    fig, axs = _coupled_figure(coupled_experiment(), "y")
+    d = coupled_experiment()
+    fig, axs = _coupled_figure(d, "y")
+    lag = velocity_lag(d.t.values, d.vy_t.values, d.vy_r1.values)
+    axs[1].text(0.62, 0.45, rf"lag of $\dot y_{{r,1}}$: {lag * 1e3:.0f} ms" "\n(least squares)",
+                transform=axs[1].transAxes, fontsize=8)
     axs[0].set_title("Coupled positioning in y, 0.05 m to 0.25 m\n"
                      r"($\dot y_M$ = 0.4 m/s, $\ddot y_M$ = 1.655 m/s$^2$, "
                      r"$\dddot y_M$ = 82.75 m/s$^3$)")
