@@ -10,7 +10,11 @@ How an action runs (``fidelity="dynamic"``)
 2. Every T_s the trajectory generator is sampled, the high-gain P position controller
    and the PI + feedforward velocity controller act (Figure 4.1); while coupled, table 1
    is position controlled and table 2's velocity controller gets table 1's velocity
-   reference; in y both tables follow the same trajectory independently (4.1).
+   reference, sharing table 1's integral part and most of its velocity error so that the
+   tables do not push against each other (6.2); in y both tables follow the same
+   trajectory independently (4.1), with a velocity reference of ``k_v v_t - e_v``: the
+   default ``k_v,y = 0`` gives the lateral lag of about 50 ms of 6.2/6.3 without
+   overshoot (see :class:`linesim.config.control.ControllerParams`).
 3. Every T_sv the camera takes the panel's absolute x position (if a camera sees the
    panel, 5.2.2), quantised; after T_dv the offset ``e_x = x_r(t - T_dv) - x_p(t - T_dv)``
    re-plans the trajectory from its current state ``(x_t, v_t, a_t)`` to the corrected
