@@ -288,15 +288,15 @@ def _coupled_cases(rng: np.random.Generator, n: int, controller: dict | None = N
 def test_coupled_tables_never_push_against_each_other_in_x():
     # 6.2: "their sign is always the same, meaning the rubber belts cooperate"; opposite
     # signs only as the two torques cross zero together, within the noise floor
-    n_opposite = 0
     for _, d in _coupled_cases(np.random.default_rng(13), CASES):
         m1, m2 = d.M_r1.values, d.M_r2.values
         opposite = m1 * m2 < 0.0
-        n_opposite += opposite.sum()
         assert np.all(np.minimum(np.abs(m1), np.abs(m2))[opposite] <= SIGN_FLOOR)
+        # a few ms at the few zero crossings of an action (at most 9 over 600 seeded
+        # actions), never a phase of the move
+        assert opposite.sum() <= 20
         f1, f2 = d.F_r1.values, d.F_r2.values
         assert np.all(f1 * f2 >= 0.0)
-    assert n_opposite <= 1e-3 * CASES * 1000  # a few ms per action at most
 
 
 def test_coupled_torque_difference_is_bounded_by_the_belt_velocity_difference():
