@@ -342,3 +342,69 @@ def solid_upper_bounds(vx, vy, centers, radius, out):
         inter = _clip_area(vx, vy, centers[i, 0], centers[i, 1], radius)
         out[i] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
     return OK
+
+
+@njit(cache=True)
+def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds):
+    """Solid-wood upper bounds of pose ``f`` (flat (phi, dy, dx) index); returns their number.
+
+    The same arithmetic as ``active_centers`` + ``solid_upper_bounds`` on the posed defect
+    ``(vx + dx, vy + dy)`` (so the bounds are bit for bit those of one call each).
+    """
+    i = f // (n_y * n_x)
+    l = (f // n_x) % n_y
+    k = f % n_x
+    dx = k * step_x
+    dy = l * step_y
+    vx = rx[i]
+    vy = ry[i]
+    out = centers[: cnt + 4]
+    n = active_centers(vx, vy, radius, dx, dy, out)
+    solid_upper_bounds(vx + dx, vy + dy, out[:n].copy(), radius, bounds[:n])
+    return n
+
+
+@njit(cache=True)
+def scan_solid_bounds(rx, ry, order, flat, j0, j1, n_y, n_x, step_x, step_y, radius,
+                      cnt_limit, threshold, first):
+    """First pose of ``order[j0:j1]`` whose solid-wood upper bounds may meet ``threshold``.
+
+    The cheap pre-check of the constrained lattice search (``placement._best_lattice``) for
+    a run of poses in ascending count: pose ``order[j]`` (flat index into the count grid
+    ``flat``, rotations ``rx[i], ry[i]``) is skipped when ``min(bounds) (1 + 1e-3) <
+    threshold``.  The scan stops at the first pose that is not skipped or whose count exceeds
+    ``cnt_limit`` (the caller decides about it).  ``first`` (3,) is set on the first skipped
+    pose when ``first[2] == 0``: ``(min bound, its patch index, 1)``.
+
+    Returns
+    -------
+    (j, passed) : the index where the scan stopped (``j1`` when every pose was skipped) and
+    whether the bound check passed there (False when it stopped on the count).
+    """
+    nmax = 0
+    for j in range(j0, j1):
+        c = flat[order[j]]
+        if c > nmax:
+            nmax = c
+    centers = np.empty((nmax + 4, 2))
+    bounds = np.empty(nmax + 4)
+    for j in range(j0, j1):
+        f = order[j]
+        cnt = flat[f]
+        if cnt > cnt_limit:
+            return j, False
+        n = _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds)
+        mn = np.inf
+        am = 0
+        for q in range(n):
+            if bounds[q] < mn:
+                mn = bounds[q]
+                am = q
+        if mn * (1 + 1e-3) < threshold:
+            if first[2] == 0.0:
+                first[0] = mn
+                first[1] = am
+                first[2] = 1.0
+            continue
+        return j, True
+    return j1, False

@@ -282,6 +282,8 @@ class _Search:
     centroid: np.ndarray
     evaluated: int
     stopped_early: bool
+    rx: np.ndarray  # (evaluated rotations, n) contiguous x of ``rings`` (for the kernels)
+    ry: np.ndarray
 
 
 def _search(
@@ -294,6 +296,8 @@ def _search(
     base = ring - g
     counts = np.full((n_phi, n_y, n_x), -1, dtype=np.int64)
     rings: list[np.ndarray] = []
+    rx = np.empty((n_phi, len(base)))
+    ry = np.empty((n_phi, len(base)))
     stopped = False
     for i in range(n_phi):
         if i > 0 and deadline is not None and time.perf_counter() > deadline:
@@ -313,8 +317,9 @@ def _search(
                 }.get(status, f"placement kernel failed with status {status}")
             )
         rings.append(v)
+        rx[i], ry[i] = vx, vy
     done = len(rings)
-    return _Search(counts, rings, g, done * n_y * n_x, stopped)
+    return _Search(counts, rings, g, done * n_y * n_x, stopped, rx[:done], ry[:done])
 
 
 def lattice_counts(
@@ -416,9 +421,14 @@ def _best_lattice(
     stopped = False
     pool: list[tuple[int, int, int]] = []
     seen: set[bytes] = set()
-    for j, f in enumerate(order):
+    first_skip = np.zeros(3)  # the first pose skipped on its bounds: (bound, patch, 1)
+    best_cnt = 0
+    j = -1
+    while j + 1 < len(order):
+        j += 1
+        f = order[j]
         cnt = int(flat[f])
-        if best is not None and cnt > int(flat[np.ravel_multi_index(best.idx, shape)]):
+        if best is not None and cnt > best_cnt:
             break
         if cnt > cfg.max_patches:
             if first_reason is None:
@@ -427,18 +437,30 @@ def _best_lattice(
         if j > 0 and deadline is not None and time.perf_counter() > deadline:
             stopped = True
             break
-        idx = tuple(int(a) for a in np.unravel_index(f, shape))
         if cfg.min_solid_fraction > 0 and cnt <= cfg.max_patches:
-            ub = _solid_bound(s, cfg, idx)
+            # Cheap upper bounds of the solid-wood fractions (``_solid_bound``): a pose where
+            # some patch cannot have enough solid wood needs no exact check.  One kernel
+            # call skips the whole run of such poses up to the next one that needs a look
+            # (or, with a deadline, one pose at a time so the deadline is checked per pose).
             # (margin: the exact check measures on inscribed 96-gons, 0.07 % smaller)
-            if ub.min() * (1 + 1e-3) < cfg.min_solid_fraction:
-                # no exact check needed: some patch cannot have enough solid wood
-                if first_reason is None:
-                    first_reason = (
-                        f"patch {int(np.argmin(ub))} has at most {ub.min():.1%} of its area on "
-                        f"solid wood, less than min_solid_fraction={cfg.min_solid_fraction:.1%}"
-                    )
+            limit = cfg.max_patches if best is None else best_cnt
+            stop = len(order) if deadline is None else j + 1
+            jj, passed = _k.scan_solid_bounds(
+                s.rx, s.ry, order, flat, j, stop, shape[1], shape[2], cfg.step_x, cfg.step_y,
+                cfg.radius, limit, cfg.min_solid_fraction, first_skip,
+            )
+            if first_reason is None and first_skip[2]:
+                first_reason = (
+                    f"patch {int(first_skip[1])} has at most {first_skip[0]:.1%} of its area "
+                    f"on solid wood, less than min_solid_fraction={cfg.min_solid_fraction:.1%}"
+                )
+            if not passed:
+                j = jj - 1  # next: the pose where the count exceeds the limit, or the end
                 continue
+            j = jj
+            f = order[j]
+            cnt = int(flat[f])
+        idx = tuple(int(a) for a in np.unravel_index(f, shape))
         c = _pose_centers(s, cfg, idx)
         key = np.round(np.sort(c.view(np.complex128).ravel()).view(np.float64), 6).tobytes()
         if key in seen:  # the same patch set as an already checked pose
@@ -451,6 +473,7 @@ def _best_lattice(
         if ok:
             if best is None:
                 best = _Best(c, idx, True, None, solid)
+                best_cnt = cnt
             pool.append(idx)
             if len(pool) >= (cfg.reduce_candidates if cfg.method == "reduce" else 1):
                 break
