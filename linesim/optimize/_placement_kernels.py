@@ -270,16 +270,20 @@ def active_centers(vx, vy, radius, dx, dy, out):
 
 
 @njit(cache=True)
-def _clip_area(vx, vy, cx, cy, radius):
+def _clip_area(vx, vy, cx, cy, radius, buf):
     """Area of the defect (vx, vy) inside the flat-topped hexagon at (cx, cy).
 
     Sutherland-Hodgman against the six half-planes of the convex hexagon; for a non-convex
     subject polygon the result may have degenerate edges, but its signed area is exactly the
-    area of the intersection.
+    area of the intersection.  ``buf`` is (4, >= 2 n + 2) scratch (two ping-pong polygons),
+    grown when a clip stage needs more room; returns ``(area, buf)``.
     """
-    bx = vx.copy()
-    by = vy.copy()
-    m = bx.shape[0]
+    m = vx.shape[0]
+    if buf.shape[1] < 2 * m + 2:
+        buf = np.empty((4, 2 * m + 2))
+    buf[0, :m] = vx
+    buf[1, :m] = vy
+    src = 0
     for e in range(6):
         a0 = e * math.pi / 3.0
         a1 = a0 + math.pi / 3.0
@@ -287,8 +291,14 @@ def _clip_area(vx, vy, cx, cy, radius):
         y0 = cy + radius * math.sin(a0)
         ex = cx + radius * math.cos(a1) - x0
         ey = cy + radius * math.sin(a1) - y0
-        nx = np.empty(2 * m + 2)
-        ny = np.empty(2 * m + 2)
+        if buf.shape[1] < 2 * m + 2:
+            grown = np.empty((4, 2 * m + 2))
+            grown[src : src + 2, :m] = buf[src : src + 2, :m]
+            buf = grown
+        bx = buf[src]
+        by = buf[src + 1]
+        nx = buf[2 - src]
+        ny = buf[3 - src]
         k = 0
         for i in range(m):
             j = i + 1 if i + 1 < m else 0
@@ -305,14 +315,15 @@ def _clip_area(vx, vy, cx, cy, radius):
                 k += 1
         m = k
         if m == 0:
-            return 0.0
-        bx = nx
-        by = ny
+            return 0.0, buf
+        src = 2 - src
+    bx = buf[src]
+    by = buf[src + 1]
     s = 0.0
     for i in range(m):
         j = i + 1 if i + 1 < m else 0
         s += bx[i] * by[j] - bx[j] * by[i]
-    return abs(0.5 * s)
+    return abs(0.5 * s), buf
 
 
 @njit(cache=True)
@@ -332,6 +343,7 @@ def solid_upper_bounds(vx, vy, centers, radius, out):
     a_circle = math.pi * radius * radius
     a_seg = (a_circle - a_hex) / 6.0
     nb = _SQRT3 * radius
+    buf = np.empty((4, 4 * vx.shape[0] + 8))
     for i in range(k):
         occupied = 0
         for j in range(k):
@@ -339,7 +351,7 @@ def solid_upper_bounds(vx, vy, centers, radius, out):
                 d = math.hypot(centers[i, 0] - centers[j, 0], centers[i, 1] - centers[j, 1])
                 if abs(d - nb) < 1e-6 * radius:
                     occupied += 1
-        inter = _clip_area(vx, vy, centers[i, 0], centers[i, 1], radius)
+        inter, buf = _clip_area(vx, vy, centers[i, 0], centers[i, 1], radius, buf)
         out[i] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
     return OK
 
