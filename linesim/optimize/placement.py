@@ -37,6 +37,7 @@ aligned with the hexagon vertices of the pose, so a lattice covering is certifie
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -135,12 +136,19 @@ def _rot(phi: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+@functools.lru_cache(maxsize=256)
+def _circle_ring(radius: float, phase: float) -> np.ndarray:
+    """The vertices of the inscribed ``CIRCLE_VERTICES``-gon about the origin (read-only)."""
+    a = phase + np.arange(CIRCLE_VERTICES) * (2.0 * math.pi / CIRCLE_VERTICES)
+    ring = np.c_[np.cos(a), np.sin(a)] * radius
+    ring.flags.writeable = False
+    return ring
+
+
 def circle_polygons(centers: np.ndarray, radius: float, phase: float = 0.0) -> np.ndarray:
     """Regular ``CIRCLE_VERTICES``-gons inscribed in the circles (array of shapely Polygons)."""
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
-    a = phase + np.arange(CIRCLE_VERTICES) * (2.0 * math.pi / CIRCLE_VERTICES)
-    ring = np.c_[np.cos(a), np.sin(a)] * radius
-    rings = centers[:, None, :] + ring[None, :, :]
+    rings = centers[:, None, :] + _circle_ring(float(radius), float(phase))[None, :, :]
     return shapely.polygons(rings)
 
 
@@ -523,8 +531,12 @@ def _sample_points(defect: Polygon, spacing: float) -> np.ndarray:
 
 def _min_distance(cfg: PlacementConfig) -> float:
     """Smallest centre distance [m] whose lens is within ``max_overlap_fraction``."""
-    r = cfg.radius
-    target = cfg.max_overlap_fraction * math.pi * r**2
+    return _min_distance_of(cfg.radius, cfg.max_overlap_fraction)
+
+
+@functools.lru_cache(maxsize=64)
+def _min_distance_of(r: float, max_overlap_fraction: float) -> float:
+    target = max_overlap_fraction * math.pi * r**2
     lo, hi = 0.0, 2.0 * r  # lens area decreases with the distance
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -539,6 +551,13 @@ def _push_apart(c: np.ndarray, dmin: float, passes: int = 8) -> np.ndarray:
     """Move pairs of centres closer than ``dmin`` apart symmetrically (projection)."""
     c = c.copy()
     k = len(c)
+    if k < 2:
+        return c
+    # Exact early exit: when every pair is clearly farther apart than dmin (np.hypot and
+    # math.hypot may differ in the last bit, hence the margin) no pass moves anything.
+    i, j = np.triu_indices(k, 1)
+    if float(np.hypot(*(c[j] - c[i]).T).min()) > dmin * (1 + 1e-12):
+        return c
     for _ in range(passes):
         moved = False
         for i in range(k):
@@ -671,9 +690,11 @@ def place_patches(
         # 3.1: ~85 % of the defects fit one patch.  Exact test: minimum enclosing circle.
         if shapely.minimum_bounding_radius(defect) <= r:
             centre = np.array(shapely.minimum_bounding_circle(defect).centroid.coords)
-            ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
             # Exact: a polygon lies in a disk iff all its vertices do.
             inside = bool((np.hypot(*(_ring(defect) - centre[0]).T) <= r).all())
+            ok, solid = False, None
+            if inside:
+                ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
             if ok and inside:
                 return Placement(
                     centers=centre, count=1, pose=(0.0, 0.0, 0.0), evaluated=0,
