@@ -227,11 +227,6 @@ def check_constraints(
                 f"max_overlap_fraction={cfg.max_overlap_fraction:.4f}",
                 np.zeros(n),
             )
-    circles = circle_polygons(centers, r, phase)
-    area = shapely.area(circles)
-    if wood is None:
-        wood = _WoodArea(defect, outline)
-    solid_area = wood.area(circles)
     if n > 1 and cfg.min_solid_fraction > 0:
         # A patch whose six lattice neighbours are all patches has no solid wood left: the
         # parts of its circle outside its hexagon lie inside the neighbours' circles.
@@ -240,6 +235,12 @@ def check_constraints(
         if (near.sum(axis=1) >= 6).any():
             k = int(np.flatnonzero(near.sum(axis=1) >= 6)[0])
             return False, f"patch {k} is surrounded by patches (no solid wood)", np.zeros(n)
+    # (the exact areas only after the cheap tests above, which need none of them)
+    circles = circle_polygons(centers, r, phase)
+    area = shapely.area(circles)
+    if wood is None:
+        wood = _WoodArea(defect, outline)
+    solid_area = wood.area(circles)
     if n > 1:
         i, j = np.triu_indices(n, 1)
         close = np.hypot(*(centers[i] - centers[j]).T) < 2 * r
@@ -501,7 +502,8 @@ def _best_lattice(
 
 
 def _drop_redundant(
-    centers: np.ndarray, defect: Polygon, radius: float, phase: float
+    centers: np.ndarray, defect: Polygon, radius: float, phase: float,
+    witnesses: np.ndarray | None = None,
 ) -> np.ndarray:
     """Greedily drop circles whose removal leaves the defect covered (least useful first)."""
     c = centers.copy()
@@ -511,9 +513,19 @@ def _drop_redundant(
     # drop the circles that cover the least defect area first
     unique = shapely.area(shapely.intersection(circles, defect))
     keep = np.ones(len(c), dtype=bool)
+    # Exact early exit: a point of the defect (its boundary sampled at 1 mm) that is
+    # clearly outside every other kept circle's polygon (which lies in the disk of radius
+    # R + COVER_TOL) proves that the others do not cover the defect, without the union.
+    if witnesses is None:
+        witnesses = _sample_points(defect, 0.001)
+    far = np.hypot(*(witnesses[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) > (
+        (radius + COVER_TOL) * (1 + 1e-9) + 1e-9
+    )
     for i in np.argsort(unique, kind="stable"):
         keep[i] = False
-        if keep.any() and shapely.covers(shapely.union_all(circles[keep]), defect):
+        if keep.any() and not far[:, keep].all(axis=1).any() and shapely.covers(
+            shapely.union_all(circles[keep]), defect
+        ):
             continue
         keep[i] = True
     return c[keep]
