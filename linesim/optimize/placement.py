@@ -563,13 +563,6 @@ def _push_apart(c: np.ndarray, dmin: float, passes: int = 8) -> np.ndarray:
     """Move pairs of centres closer than ``dmin`` apart symmetrically (projection)."""
     c = c.copy()
     k = len(c)
-    if k < 2:
-        return c
-    # Exact early exit: when every pair is clearly farther apart than dmin (np.hypot and
-    # math.hypot may differ in the last bit, hence the margin) no pass moves anything.
-    i, j = np.triu_indices(k, 1)
-    if float(np.hypot(*(c[j] - c[i]).T).min()) > dmin * (1 + 1e-12):
-        return c
     for _ in range(passes):
         moved = False
         for i in range(k):

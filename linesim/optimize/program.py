@@ -178,28 +178,39 @@ def _check_panel(length: float, width: float, config: ProgramConfig) -> str | No
 
 
 class _Assembler:
-    """Appends moves with their predicted durations (3.5)."""
+    """Collects the moves, then predicts their durations (3.5) in one vectorised call.
+
+    The cost kernels are element-wise, so one ``pair_costs`` call over all consecutive pairs
+    gives bit for bit the durations of one call per move.
+    """
 
     def __init__(self, width: float, config: ProgramConfig):
         self.width, self.config = width, config
-        self.moves: list[Move] = []
+        self._rows: list[tuple] = []
 
     @property
     def last(self) -> tuple[float, float]:
-        return self.moves[-1].target
+        return self._rows[-1][2]
 
     def add(self, kind, tables, target, *, x_only=False, defect_id=None, patch=None):
         target = (float(target[0]), float(target[1]))
-        if self.moves:
-            dur = float(
-                pair_costs([self.last], [target], "time", self.config.limits, y_free=[x_only])[0]
-            )
-        else:
-            dur = 0.0  # the feed-in position is where the program starts
-        pxy = robot_to_panel(target, self.width)
-        self.moves.append(
-            Move(kind, tables, target, (float(pxy[0]), float(pxy[1])), dur, defect_id, patch)
-        )
+        self._rows.append((kind, tables, target, bool(x_only), defect_id, patch))
+
+    def moves(self) -> list[Move]:
+        rows = self._rows
+        if not rows:
+            return []
+        targets = np.array([r[2] for r in rows], dtype=np.float64)
+        dur = [0.0]  # the feed-in position is where the program starts
+        if len(rows) > 1:
+            free = [r[3] for r in rows[1:]]
+            d = pair_costs(targets[:-1], targets[1:], "time", self.config.limits, y_free=free)
+            dur += [float(x) for x in d]
+        pxy = robot_to_panel(targets, self.width)
+        return [
+            Move(kind, tables, target, (float(p[0]), float(p[1])), t, did, patch)
+            for (kind, tables, target, _, did, patch), p, t in zip(rows, pxy, dur, strict=True)
+        ]
 
 
 def _assemble(panel_id, side, length, width, zones, config, method, t0, meta) -> Program:
@@ -223,7 +234,7 @@ def _assemble(panel_id, side, length, width, zones, config, method, t0, meta) ->
         float(width),
         True,
         None,
-        tuple(asm.moves),
+        tuple(asm.moves()),
         method,
         time.perf_counter() - t0,
         meta=meta,
