@@ -120,11 +120,20 @@ def _slice_intervals(vx, vy, y, radius, lo, hi):
             m += 1
     nc = m - start
     if nc >= 2:
-        xs = np.sort(lo[start:m])
+        # sort the crossings in place (insertion sort: a handful of values), then pair them
+        for a_ in range(start + 1, m):
+            x = lo[a_]
+            b_ = a_ - 1
+            while b_ >= start and lo[b_] > x:
+                lo[b_ + 1] = lo[b_]
+                b_ -= 1
+            lo[b_ + 1] = x
+        for k in range(0, nc - 1, 2):
+            hi[start + k] = lo[start + k + 1]
         m = start
         for k in range(0, nc - 1, 2):
-            lo[m] = xs[k]
-            hi[m] = xs[k + 1]
+            lo[m] = lo[start + k]
+            hi[m] = hi[start + k]
             m += 1
     else:
         m = start
@@ -136,13 +145,24 @@ def _merge(lo, hi, m, out_lo, out_hi):
     """Merge ``m`` intervals into disjoint sorted ones; returns their number."""
     if m == 0:
         return 0
-    order = np.argsort(lo[:m])
+    # sort the intervals by their lower end in place (insertion sort: few intervals; the
+    # order among equal lower ends does not change the merged union)
+    for a_ in range(1, m):
+        x = lo[a_]
+        y = hi[a_]
+        b_ = a_ - 1
+        while b_ >= 0 and lo[b_] > x:
+            lo[b_ + 1] = lo[b_]
+            hi[b_ + 1] = hi[b_]
+            b_ -= 1
+        lo[b_ + 1] = x
+        hi[b_ + 1] = y
     k = 0
-    cur_lo = lo[order[0]]
-    cur_hi = hi[order[0]]
+    cur_lo = lo[0]
+    cur_hi = hi[0]
     for t in range(1, m):
-        a = lo[order[t]]
-        b = hi[order[t]]
+        a = lo[t]
+        b = hi[t]
         if a <= cur_hi:
             if b > cur_hi:
                 cur_hi = b
