@@ -377,11 +377,14 @@ def solid_upper_bounds(vx, vy, centers, radius, out):
 
 
 @njit(cache=True)
-def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds):
+def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds, threshold,
+                early, buf):
     """Solid-wood upper bounds of pose ``f`` (flat (phi, dy, dx) index); returns their number.
 
     The same arithmetic as ``active_centers`` + ``solid_upper_bounds`` on the posed defect
-    ``(vx + dx, vy + dy)`` (so the bounds are bit for bit those of one call each).
+    ``(vx + dx, vy + dy)`` (so the bounds are bit for bit those of one call each).  With
+    ``early`` it returns -1 as soon as one patch's bound fails ``threshold`` (the pose is
+    skipped whatever the other bounds are: rounding is monotone, so the minimum fails too).
     """
     i = f // (n_y * n_x)
     l = (f // n_x) % n_y
@@ -392,7 +395,24 @@ def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bound
     vy = ry[i]
     out = centers[: cnt + 4]
     n = active_centers(vx, vy, radius, dx, dy, out)
-    solid_upper_bounds(vx + dx, vy + dy, out[:n].copy(), radius, bounds[:n])
+    px = vx + dx
+    py = vy + dy
+    a_hex = 1.5 * _SQRT3 * radius * radius
+    a_circle = math.pi * radius * radius
+    a_seg = (a_circle - a_hex) / 6.0
+    nb = _SQRT3 * radius
+    # the loop of ``solid_upper_bounds``, patch by patch
+    for q in range(n):
+        occupied = 0
+        for j in range(n):
+            if j != q:
+                d = math.hypot(out[q, 0] - out[j, 0], out[q, 1] - out[j, 1])
+                if abs(d - nb) < 1e-6 * radius:
+                    occupied += 1
+        inter, buf = _clip_area(px, py, out[q, 0], out[q, 1], radius, buf)
+        bounds[q] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
+        if early and bounds[q] * (1 + 1e-3) < threshold:
+            return -1
     return n
 
 
@@ -420,12 +440,17 @@ def scan_solid_bounds(rx, ry, order, flat, j0, j1, n_y, n_x, step_x, step_y, rad
             nmax = c
     centers = np.empty((nmax + 4, 2))
     bounds = np.empty(nmax + 4)
+    buf = np.empty((4, 4 * rx.shape[1] + 8))
     for j in range(j0, j1):
         f = order[j]
         cnt = flat[f]
         if cnt > cnt_limit:
             return j, False
-        n = _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds)
+        early = first[2] != 0.0  # the first skipped pose is measured in full, for the reason
+        n = _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds,
+                        threshold, early, buf)
+        if n < 0:
+            continue
         mn = np.inf
         am = 0
         for q in range(n):
