@@ -560,24 +560,35 @@ def _min_distance_of(r: float, max_overlap_fraction: float) -> float:
 
 
 def _push_apart(c: np.ndarray, dmin: float, passes: int = 8) -> np.ndarray:
-    """Move pairs of centres closer than ``dmin`` apart symmetrically (projection)."""
-    c = c.copy()
-    k = len(c)
+    """Move pairs of centres closer than ``dmin`` apart symmetrically (projection).
+
+    On Python floats (the same IEEE operations, element by element, as on numpy rows).
+    """
+    xs = [float(x) for x in c[:, 0]]
+    ys = [float(y) for y in c[:, 1]]
+    k = len(xs)
     for _ in range(passes):
         moved = False
         for i in range(k):
             for j in range(i + 1, k):
-                v = c[j] - c[i]
-                dist = math.hypot(v[0], v[1])
+                vx = xs[j] - xs[i]
+                vy = ys[j] - ys[i]
+                dist = math.hypot(vx, vy)
                 if dist < dmin:
-                    u = v / dist if dist > 0 else np.array([1.0, 0.0])
+                    if dist > 0:
+                        ux, uy = vx / dist, vy / dist
+                    else:
+                        ux, uy = 1.0, 0.0
                     push = 0.5 * (dmin - dist) * (1 + 1e-9) + 1e-12
-                    c[i] -= push * u
-                    c[j] += push * u
+                    px, py = push * ux, push * uy
+                    xs[i] -= px
+                    ys[i] -= py
+                    xs[j] += px
+                    ys[j] += py
                     moved = True
         if not moved:
             break
-    return c
+    return np.array([xs, ys], dtype=np.float64).T.reshape(-1, 2).copy()
 
 
 def _refine(
@@ -604,7 +615,7 @@ def _refine(
         worst = d[np.arange(len(points)), a].max()
         if worst <= r and _covers(c, defect, r, 0.0):
             return c
-        if len(np.unique(a)) < k:  # a centre lost all its points
+        if np.bincount(a, minlength=k).min() == 0:  # a centre lost all its points
             return None
         o = np.argsort(a, kind="stable")
         mps = shapely.multipoints(points[o], indices=a[o])
