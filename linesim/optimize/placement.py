@@ -609,6 +609,8 @@ def _refine(
     dmin = _min_distance(cfg)
     c = _push_apart(centers, dmin)
     k = len(c)
+    prev_a: np.ndarray | None = None
+    one = np.empty((k, 2))  # the one-centres of the clusters (before the push)
     for _ in range(cfg.refine_iterations):
         d = np.hypot(*(points[:, None, :] - c[None, :, :]).transpose(2, 0, 1))
         a = d.argmin(axis=1)
@@ -617,10 +619,26 @@ def _refine(
             return c
         if np.bincount(a, minlength=k).min() == 0:  # a centre lost all its points
             return None
-        o = np.argsort(a, kind="stable")
-        mps = shapely.multipoints(points[o], indices=a[o])
-        new = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(mps)))
-        new = _push_apart(new, dmin)
+        # Only the clusters whose points changed need a new minimum enclosing circle: the
+        # others are the same point sets in the same order, so GEOS gives the same centre.
+        if prev_a is None:
+            todo = np.arange(k)
+        else:
+            moved = a != prev_a
+            changed = np.zeros(k, dtype=bool)
+            changed[a[moved]] = True
+            changed[prev_a[moved]] = True
+            todo = np.flatnonzero(changed)
+        if len(todo):
+            sel = changed[a] if prev_a is not None else np.ones(len(a), dtype=bool)
+            lab = np.searchsorted(todo, a[sel])
+            o = np.argsort(lab, kind="stable")
+            mps = shapely.multipoints(points[sel][o], indices=lab[o])
+            one[todo] = shapely.get_coordinates(
+                shapely.centroid(shapely.minimum_bounding_circle(mps))
+            )
+        prev_a = a
+        new = _push_apart(one, dmin)
         if np.abs(new - c).max() < 1e-6:
             break
         c = new
