@@ -46,6 +46,7 @@ CONFIGS: dict[str, dict] = {
     "overlap": {"max_overlap_fraction": 0.15},
     "offpanel": {"centers_on_panel": False, "min_solid_fraction": 0.3},
     "few": {"max_patches": 3, "reduce_candidates": 4, "refine_starts": 3},
+    "refine": {"max_overlap_fraction": 0.25, "refine_starts": 3, "refine_iterations": 40},
 }
 
 
