@@ -120,11 +120,20 @@ def _slice_intervals(vx, vy, y, radius, lo, hi):
             m += 1
     nc = m - start
     if nc >= 2:
-        xs = np.sort(lo[start:m])
+        # sort the crossings in place (insertion sort: a handful of values), then pair them
+        for a_ in range(start + 1, m):
+            x = lo[a_]
+            b_ = a_ - 1
+            while b_ >= start and lo[b_] > x:
+                lo[b_ + 1] = lo[b_]
+                b_ -= 1
+            lo[b_ + 1] = x
+        for k in range(0, nc - 1, 2):
+            hi[start + k] = lo[start + k + 1]
         m = start
         for k in range(0, nc - 1, 2):
-            lo[m] = xs[k]
-            hi[m] = xs[k + 1]
+            lo[m] = lo[start + k]
+            hi[m] = hi[start + k]
             m += 1
     else:
         m = start
@@ -136,13 +145,24 @@ def _merge(lo, hi, m, out_lo, out_hi):
     """Merge ``m`` intervals into disjoint sorted ones; returns their number."""
     if m == 0:
         return 0
-    order = np.argsort(lo[:m])
+    # sort the intervals by their lower end in place (insertion sort: few intervals; the
+    # order among equal lower ends does not change the merged union)
+    for a_ in range(1, m):
+        x = lo[a_]
+        y = hi[a_]
+        b_ = a_ - 1
+        while b_ >= 0 and lo[b_] > x:
+            lo[b_ + 1] = lo[b_]
+            hi[b_ + 1] = hi[b_]
+            b_ -= 1
+        lo[b_ + 1] = x
+        hi[b_ + 1] = y
     k = 0
-    cur_lo = lo[order[0]]
-    cur_hi = hi[order[0]]
+    cur_lo = lo[0]
+    cur_hi = hi[0]
     for t in range(1, m):
-        a = lo[order[t]]
-        b = hi[order[t]]
+        a = lo[t]
+        b = hi[t]
         if a <= cur_hi:
             if b > cur_hi:
                 cur_hi = b
@@ -270,16 +290,20 @@ def active_centers(vx, vy, radius, dx, dy, out):
 
 
 @njit(cache=True)
-def _clip_area(vx, vy, cx, cy, radius):
+def _clip_area(vx, vy, cx, cy, radius, buf):
     """Area of the defect (vx, vy) inside the flat-topped hexagon at (cx, cy).
 
     Sutherland-Hodgman against the six half-planes of the convex hexagon; for a non-convex
     subject polygon the result may have degenerate edges, but its signed area is exactly the
-    area of the intersection.
+    area of the intersection.  ``buf`` is (4, >= 2 n + 2) scratch (two ping-pong polygons),
+    grown when a clip stage needs more room; returns ``(area, buf)``.
     """
-    bx = vx.copy()
-    by = vy.copy()
-    m = bx.shape[0]
+    m = vx.shape[0]
+    if buf.shape[1] < 2 * m + 2:
+        buf = np.empty((4, 2 * m + 2))
+    buf[0, :m] = vx
+    buf[1, :m] = vy
+    src = 0
     for e in range(6):
         a0 = e * math.pi / 3.0
         a1 = a0 + math.pi / 3.0
@@ -287,8 +311,14 @@ def _clip_area(vx, vy, cx, cy, radius):
         y0 = cy + radius * math.sin(a0)
         ex = cx + radius * math.cos(a1) - x0
         ey = cy + radius * math.sin(a1) - y0
-        nx = np.empty(2 * m + 2)
-        ny = np.empty(2 * m + 2)
+        if buf.shape[1] < 2 * m + 2:
+            grown = np.empty((4, 2 * m + 2))
+            grown[src : src + 2, :m] = buf[src : src + 2, :m]
+            buf = grown
+        bx = buf[src]
+        by = buf[src + 1]
+        nx = buf[2 - src]
+        ny = buf[3 - src]
         k = 0
         for i in range(m):
             j = i + 1 if i + 1 < m else 0
@@ -305,14 +335,15 @@ def _clip_area(vx, vy, cx, cy, radius):
                 k += 1
         m = k
         if m == 0:
-            return 0.0
-        bx = nx
-        by = ny
+            return 0.0, buf
+        src = 2 - src
+    bx = buf[src]
+    by = buf[src + 1]
     s = 0.0
     for i in range(m):
         j = i + 1 if i + 1 < m else 0
         s += bx[i] * by[j] - bx[j] * by[i]
-    return abs(0.5 * s)
+    return abs(0.5 * s), buf
 
 
 @njit(cache=True)
@@ -332,6 +363,7 @@ def solid_upper_bounds(vx, vy, centers, radius, out):
     a_circle = math.pi * radius * radius
     a_seg = (a_circle - a_hex) / 6.0
     nb = _SQRT3 * radius
+    buf = np.empty((4, 4 * vx.shape[0] + 8))
     for i in range(k):
         occupied = 0
         for j in range(k):
@@ -339,6 +371,97 @@ def solid_upper_bounds(vx, vy, centers, radius, out):
                 d = math.hypot(centers[i, 0] - centers[j, 0], centers[i, 1] - centers[j, 1])
                 if abs(d - nb) < 1e-6 * radius:
                     occupied += 1
-        inter = _clip_area(vx, vy, centers[i, 0], centers[i, 1], radius)
+        inter, buf = _clip_area(vx, vy, centers[i, 0], centers[i, 1], radius, buf)
         out[i] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
     return OK
+
+
+@njit(cache=True)
+def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds, threshold,
+                early, buf):
+    """Solid-wood upper bounds of pose ``f`` (flat (phi, dy, dx) index); returns their number.
+
+    The same arithmetic as ``active_centers`` + ``solid_upper_bounds`` on the posed defect
+    ``(vx + dx, vy + dy)`` (so the bounds are bit for bit those of one call each).  With
+    ``early`` it returns -1 as soon as one patch's bound fails ``threshold`` (the pose is
+    skipped whatever the other bounds are: rounding is monotone, so the minimum fails too).
+    """
+    i = f // (n_y * n_x)
+    l = (f // n_x) % n_y
+    k = f % n_x
+    dx = k * step_x
+    dy = l * step_y
+    vx = rx[i]
+    vy = ry[i]
+    out = centers[: cnt + 4]
+    n = active_centers(vx, vy, radius, dx, dy, out)
+    px = vx + dx
+    py = vy + dy
+    a_hex = 1.5 * _SQRT3 * radius * radius
+    a_circle = math.pi * radius * radius
+    a_seg = (a_circle - a_hex) / 6.0
+    nb = _SQRT3 * radius
+    # the loop of ``solid_upper_bounds``, patch by patch
+    for q in range(n):
+        occupied = 0
+        for j in range(n):
+            if j != q:
+                d = math.hypot(out[q, 0] - out[j, 0], out[q, 1] - out[j, 1])
+                if abs(d - nb) < 1e-6 * radius:
+                    occupied += 1
+        inter, buf = _clip_area(px, py, out[q, 0], out[q, 1], radius, buf)
+        bounds[q] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
+        if early and bounds[q] * (1 + 1e-3) < threshold:
+            return -1
+    return n
+
+
+@njit(cache=True)
+def scan_solid_bounds(rx, ry, order, flat, j0, j1, n_y, n_x, step_x, step_y, radius,
+                      cnt_limit, threshold, first):
+    """First pose of ``order[j0:j1]`` whose solid-wood upper bounds may meet ``threshold``.
+
+    The cheap pre-check of the constrained lattice search (``placement._best_lattice``) for
+    a run of poses in ascending count: pose ``order[j]`` (flat index into the count grid
+    ``flat``, rotations ``rx[i], ry[i]``) is skipped when ``min(bounds) (1 + 1e-3) <
+    threshold``.  The scan stops at the first pose that is not skipped or whose count exceeds
+    ``cnt_limit`` (the caller decides about it).  ``first`` (3,) is set on the first skipped
+    pose when ``first[2] == 0``: ``(min bound, its patch index, 1)``.
+
+    Returns
+    -------
+    (j, passed) : the index where the scan stopped (``j1`` when every pose was skipped) and
+    whether the bound check passed there (False when it stopped on the count).
+    """
+    nmax = 0
+    for j in range(j0, j1):
+        c = flat[order[j]]
+        if c > nmax:
+            nmax = c
+    centers = np.empty((nmax + 4, 2))
+    bounds = np.empty(nmax + 4)
+    buf = np.empty((4, 4 * rx.shape[1] + 8))
+    for j in range(j0, j1):
+        f = order[j]
+        cnt = flat[f]
+        if cnt > cnt_limit:
+            return j, False
+        early = first[2] != 0.0  # the first skipped pose is measured in full, for the reason
+        n = _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bounds,
+                        threshold, early, buf)
+        if n < 0:
+            continue
+        mn = np.inf
+        am = 0
+        for q in range(n):
+            if bounds[q] < mn:
+                mn = bounds[q]
+                am = q
+        if mn * (1 + 1e-3) < threshold:
+            if first[2] == 0.0:
+                first[0] = mn
+                first[1] = am
+                first[2] = 1.0
+            continue
+        return j, True
+    return j1, False

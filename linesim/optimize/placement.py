@@ -37,6 +37,7 @@ aligned with the hexagon vertices of the pose, so a lattice covering is certifie
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -135,12 +136,19 @@ def _rot(phi: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+@functools.lru_cache(maxsize=256)
+def _circle_ring(radius: float, phase: float) -> np.ndarray:
+    """The vertices of the inscribed ``CIRCLE_VERTICES``-gon about the origin (read-only)."""
+    a = phase + np.arange(CIRCLE_VERTICES) * (2.0 * math.pi / CIRCLE_VERTICES)
+    ring = np.c_[np.cos(a), np.sin(a)] * radius
+    ring.flags.writeable = False
+    return ring
+
+
 def circle_polygons(centers: np.ndarray, radius: float, phase: float = 0.0) -> np.ndarray:
     """Regular ``CIRCLE_VERTICES``-gons inscribed in the circles (array of shapely Polygons)."""
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
-    a = phase + np.arange(CIRCLE_VERTICES) * (2.0 * math.pi / CIRCLE_VERTICES)
-    ring = np.c_[np.cos(a), np.sin(a)] * radius
-    rings = centers[:, None, :] + ring[None, :, :]
+    rings = centers[:, None, :] + _circle_ring(float(radius), float(phase))[None, :, :]
     return shapely.polygons(rings)
 
 
@@ -219,11 +227,6 @@ def check_constraints(
                 f"max_overlap_fraction={cfg.max_overlap_fraction:.4f}",
                 np.zeros(n),
             )
-    circles = circle_polygons(centers, r, phase)
-    area = shapely.area(circles)
-    if wood is None:
-        wood = _WoodArea(defect, outline)
-    solid_area = wood.area(circles)
     if n > 1 and cfg.min_solid_fraction > 0:
         # A patch whose six lattice neighbours are all patches has no solid wood left: the
         # parts of its circle outside its hexagon lie inside the neighbours' circles.
@@ -232,6 +235,12 @@ def check_constraints(
         if (near.sum(axis=1) >= 6).any():
             k = int(np.flatnonzero(near.sum(axis=1) >= 6)[0])
             return False, f"patch {k} is surrounded by patches (no solid wood)", np.zeros(n)
+    # (the exact areas only after the cheap tests above, which need none of them)
+    circles = circle_polygons(centers, r, phase)
+    area = shapely.area(circles)
+    if wood is None:
+        wood = _WoodArea(defect, outline)
+    solid_area = wood.area(circles)
     if n > 1:
         i, j = np.triu_indices(n, 1)
         close = np.hypot(*(centers[i] - centers[j]).T) < 2 * r
@@ -282,6 +291,8 @@ class _Search:
     centroid: np.ndarray
     evaluated: int
     stopped_early: bool
+    rx: np.ndarray  # (evaluated rotations, n) contiguous x of ``rings`` (for the kernels)
+    ry: np.ndarray
 
 
 def _search(
@@ -294,6 +305,8 @@ def _search(
     base = ring - g
     counts = np.full((n_phi, n_y, n_x), -1, dtype=np.int64)
     rings: list[np.ndarray] = []
+    rx = np.empty((n_phi, len(base)))
+    ry = np.empty((n_phi, len(base)))
     stopped = False
     for i in range(n_phi):
         if i > 0 and deadline is not None and time.perf_counter() > deadline:
@@ -313,8 +326,9 @@ def _search(
                 }.get(status, f"placement kernel failed with status {status}")
             )
         rings.append(v)
+        rx[i], ry[i] = vx, vy
     done = len(rings)
-    return _Search(counts, rings, g, done * n_y * n_x, stopped)
+    return _Search(counts, rings, g, done * n_y * n_x, stopped, rx[:done], ry[:done])
 
 
 def lattice_counts(
@@ -416,9 +430,14 @@ def _best_lattice(
     stopped = False
     pool: list[tuple[int, int, int]] = []
     seen: set[bytes] = set()
-    for j, f in enumerate(order):
+    first_skip = np.zeros(3)  # the first pose skipped on its bounds: (bound, patch, 1)
+    best_cnt = 0
+    j = -1
+    while j + 1 < len(order):
+        j += 1
+        f = order[j]
         cnt = int(flat[f])
-        if best is not None and cnt > int(flat[np.ravel_multi_index(best.idx, shape)]):
+        if best is not None and cnt > best_cnt:
             break
         if cnt > cfg.max_patches:
             if first_reason is None:
@@ -427,18 +446,30 @@ def _best_lattice(
         if j > 0 and deadline is not None and time.perf_counter() > deadline:
             stopped = True
             break
-        idx = tuple(int(a) for a in np.unravel_index(f, shape))
         if cfg.min_solid_fraction > 0 and cnt <= cfg.max_patches:
-            ub = _solid_bound(s, cfg, idx)
+            # Cheap upper bounds of the solid-wood fractions (``_solid_bound``): a pose where
+            # some patch cannot have enough solid wood needs no exact check.  One kernel
+            # call skips the whole run of such poses up to the next one that needs a look
+            # (or, with a deadline, one pose at a time so the deadline is checked per pose).
             # (margin: the exact check measures on inscribed 96-gons, 0.07 % smaller)
-            if ub.min() * (1 + 1e-3) < cfg.min_solid_fraction:
-                # no exact check needed: some patch cannot have enough solid wood
-                if first_reason is None:
-                    first_reason = (
-                        f"patch {int(np.argmin(ub))} has at most {ub.min():.1%} of its area on "
-                        f"solid wood, less than min_solid_fraction={cfg.min_solid_fraction:.1%}"
-                    )
+            limit = cfg.max_patches if best is None else best_cnt
+            stop = len(order) if deadline is None else j + 1
+            jj, passed = _k.scan_solid_bounds(
+                s.rx, s.ry, order, flat, j, stop, shape[1], shape[2], cfg.step_x, cfg.step_y,
+                cfg.radius, limit, cfg.min_solid_fraction, first_skip,
+            )
+            if first_reason is None and first_skip[2]:
+                first_reason = (
+                    f"patch {int(first_skip[1])} has at most {first_skip[0]:.1%} of its area "
+                    f"on solid wood, less than min_solid_fraction={cfg.min_solid_fraction:.1%}"
+                )
+            if not passed:
+                j = jj - 1  # next: the pose where the count exceeds the limit, or the end
                 continue
+            j = jj
+            f = order[j]
+            cnt = int(flat[f])
+        idx = tuple(int(a) for a in np.unravel_index(f, shape))
         c = _pose_centers(s, cfg, idx)
         key = np.round(np.sort(c.view(np.complex128).ravel()).view(np.float64), 6).tobytes()
         if key in seen:  # the same patch set as an already checked pose
@@ -451,6 +482,7 @@ def _best_lattice(
         if ok:
             if best is None:
                 best = _Best(c, idx, True, None, solid)
+                best_cnt = cnt
             pool.append(idx)
             if len(pool) >= (cfg.reduce_candidates if cfg.method == "reduce" else 1):
                 break
@@ -470,7 +502,8 @@ def _best_lattice(
 
 
 def _drop_redundant(
-    centers: np.ndarray, defect: Polygon, radius: float, phase: float
+    centers: np.ndarray, defect: Polygon, radius: float, phase: float,
+    witnesses: np.ndarray | None = None,
 ) -> np.ndarray:
     """Greedily drop circles whose removal leaves the defect covered (least useful first)."""
     c = centers.copy()
@@ -480,9 +513,19 @@ def _drop_redundant(
     # drop the circles that cover the least defect area first
     unique = shapely.area(shapely.intersection(circles, defect))
     keep = np.ones(len(c), dtype=bool)
+    # Exact early exit: a point of the defect (its boundary sampled at 1 mm) that is
+    # clearly outside every other kept circle's polygon (which lies in the disk of radius
+    # R + COVER_TOL) proves that the others do not cover the defect, without the union.
+    if witnesses is None:
+        witnesses = _sample_points(defect, 0.001)
+    far = np.hypot(*(witnesses[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) > (
+        (radius + COVER_TOL) * (1 + 1e-9) + 1e-9
+    )
     for i in np.argsort(unique, kind="stable"):
         keep[i] = False
-        if keep.any() and shapely.covers(shapely.union_all(circles[keep]), defect):
+        if keep.any() and not far[:, keep].all(axis=1).any() and shapely.covers(
+            shapely.union_all(circles[keep]), defect
+        ):
             continue
         keep[i] = True
     return c[keep]
@@ -500,8 +543,12 @@ def _sample_points(defect: Polygon, spacing: float) -> np.ndarray:
 
 def _min_distance(cfg: PlacementConfig) -> float:
     """Smallest centre distance [m] whose lens is within ``max_overlap_fraction``."""
-    r = cfg.radius
-    target = cfg.max_overlap_fraction * math.pi * r**2
+    return _min_distance_of(cfg.radius, cfg.max_overlap_fraction)
+
+
+@functools.lru_cache(maxsize=64)
+def _min_distance_of(r: float, max_overlap_fraction: float) -> float:
+    target = max_overlap_fraction * math.pi * r**2
     lo, hi = 0.0, 2.0 * r  # lens area decreases with the distance
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -513,24 +560,35 @@ def _min_distance(cfg: PlacementConfig) -> float:
 
 
 def _push_apart(c: np.ndarray, dmin: float, passes: int = 8) -> np.ndarray:
-    """Move pairs of centres closer than ``dmin`` apart symmetrically (projection)."""
-    c = c.copy()
-    k = len(c)
+    """Move pairs of centres closer than ``dmin`` apart symmetrically (projection).
+
+    On Python floats (the same IEEE operations, element by element, as on numpy rows).
+    """
+    xs = [float(x) for x in c[:, 0]]
+    ys = [float(y) for y in c[:, 1]]
+    k = len(xs)
     for _ in range(passes):
         moved = False
         for i in range(k):
             for j in range(i + 1, k):
-                v = c[j] - c[i]
-                dist = math.hypot(v[0], v[1])
+                vx = xs[j] - xs[i]
+                vy = ys[j] - ys[i]
+                dist = math.hypot(vx, vy)
                 if dist < dmin:
-                    u = v / dist if dist > 0 else np.array([1.0, 0.0])
+                    if dist > 0:
+                        ux, uy = vx / dist, vy / dist
+                    else:
+                        ux, uy = 1.0, 0.0
                     push = 0.5 * (dmin - dist) * (1 + 1e-9) + 1e-12
-                    c[i] -= push * u
-                    c[j] += push * u
+                    px, py = push * ux, push * uy
+                    xs[i] -= px
+                    ys[i] -= py
+                    xs[j] += px
+                    ys[j] += py
                     moved = True
         if not moved:
             break
-    return c
+    return np.array([xs, ys], dtype=np.float64).T.reshape(-1, 2).copy()
 
 
 def _refine(
@@ -551,18 +609,36 @@ def _refine(
     dmin = _min_distance(cfg)
     c = _push_apart(centers, dmin)
     k = len(c)
+    prev_a: np.ndarray | None = None
+    one = np.empty((k, 2))  # the one-centres of the clusters (before the push)
     for _ in range(cfg.refine_iterations):
         d = np.hypot(*(points[:, None, :] - c[None, :, :]).transpose(2, 0, 1))
         a = d.argmin(axis=1)
         worst = d[np.arange(len(points)), a].max()
         if worst <= r and _covers(c, defect, r, 0.0):
             return c
-        if len(np.unique(a)) < k:  # a centre lost all its points
+        if np.bincount(a, minlength=k).min() == 0:  # a centre lost all its points
             return None
-        o = np.argsort(a, kind="stable")
-        mps = shapely.multipoints(points[o], indices=a[o])
-        new = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(mps)))
-        new = _push_apart(new, dmin)
+        # Only the clusters whose points changed need a new minimum enclosing circle: the
+        # others are the same point sets in the same order, so GEOS gives the same centre.
+        if prev_a is None:
+            todo = np.arange(k)
+        else:
+            moved = a != prev_a
+            changed = np.zeros(k, dtype=bool)
+            changed[a[moved]] = True
+            changed[prev_a[moved]] = True
+            todo = np.flatnonzero(changed)
+        if len(todo):
+            sel = changed[a] if prev_a is not None else np.ones(len(a), dtype=bool)
+            lab = np.searchsorted(todo, a[sel])
+            o = np.argsort(lab, kind="stable")
+            mps = shapely.multipoints(points[sel][o], indices=lab[o])
+            one[todo] = shapely.get_coordinates(
+                shapely.centroid(shapely.minimum_bounding_circle(mps))
+            )
+        prev_a = a
+        new = _push_apart(one, dmin)
         if np.abs(new - c).max() < 1e-6:
             break
         c = new
@@ -648,9 +724,11 @@ def place_patches(
         # 3.1: ~85 % of the defects fit one patch.  Exact test: minimum enclosing circle.
         if shapely.minimum_bounding_radius(defect) <= r:
             centre = np.array(shapely.minimum_bounding_circle(defect).centroid.coords)
-            ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
             # Exact: a polygon lies in a disk iff all its vertices do.
             inside = bool((np.hypot(*(_ring(defect) - centre[0]).T) <= r).all())
+            ok, solid = False, None
+            if inside:
+                ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
             if ok and inside:
                 return Placement(
                     centers=centre, count=1, pose=(0.0, 0.0, 0.0), evaluated=0,
