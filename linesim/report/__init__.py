@@ -33,6 +33,14 @@ STATE_COLORS = {
 }
 
 
+def _save(fig: plt.Figure, path: Path, *, tight_bbox: bool = False) -> Path:
+    """Lay out, write (110 dpi PNG) and close a report figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, bbox_inches="tight" if tight_bbox else None)
+    plt.close(fig)
+    return path
+
+
 def _hours(t: pd.Series | np.ndarray) -> np.ndarray:
     return np.asarray(t, dtype=float) / 3600.0
 
@@ -62,10 +70,7 @@ def fig_throughput(tables, kpis, path: Path) -> Path:
     ax.set_title("Throughput over time")
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def fig_buffer(tables, kpis, path: Path) -> Path:
@@ -84,10 +89,7 @@ def fig_buffer(tables, kpis, path: Path) -> Path:
     ax.set_ylabel("panels in the buffer")
     ax.set_title("Buffer level")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def fig_state_shares(tables, kpis, path: Path) -> Path:
@@ -109,10 +111,7 @@ def fig_state_shares(tables, kpis, path: Path) -> Path:
     ax.invert_yaxis()
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.6 / max(len(comps), 1)),
               ncol=6, fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return _save(fig, path, tight_bbox=True)
 
 
 def fig_gantt(tables, kpis, path: Path, window: float = 600.0) -> Path:
@@ -139,10 +138,7 @@ def fig_gantt(tables, kpis, path: Path, window: float = 600.0) -> Path:
     ax.invert_yaxis()
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12 - 1.2 / max(len(comps), 1)),
               ncol=7, fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return _save(fig, path, tight_bbox=True)
 
 
 def fig_lead_times(tables, kpis, path: Path) -> Path:
@@ -160,10 +156,7 @@ def fig_lead_times(tables, kpis, path: Path) -> Path:
     ax.set_ylabel("panels")
     ax.set_title("Lead times (after warm-up)")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def fig_patches_per_panel(tables, kpis, path: Path) -> Path:
@@ -179,10 +172,7 @@ def fig_patches_per_panel(tables, kpis, path: Path) -> Path:
     ax.set_ylabel("panels")
     ax.set_title("Patches per panel")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 FIGURES = {
