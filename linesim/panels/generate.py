@@ -24,6 +24,8 @@ from linesim.panels.model import SIDES, Defect, DefectKind, Panel, rectangle_out
 
 __all__ = ["generate_panels", "random_defect_shape", "panel_outline", "PanelGenerator"]
 
+_HARMONICS = np.arange(2.0, 7.0)  # the harmonics k of random_defect_shape
+
 
 def random_defect_shape(
     rng: np.random.Generator, n_vertices: int, roughness: float, elongation: float
@@ -38,12 +40,20 @@ def random_defect_shape(
     n = int(n_vertices)
     theta = 2 * math.pi * (np.arange(n) + rng.uniform(-0.35, 0.35, n)) / n
     theta.sort()
+    # harmonics k = 2..6: amplitude a_k ~ U(0, roughness) / k and phase ~ U(0, 2 pi), drawn
+    # in the order (a_2, phase_2, a_3, phase_3, ...) from one call (U(0, h) is h times a
+    # standard uniform, as numpy's uniform computes it), summed onto r one after another
+    u = rng.random(10)
+    waves = np.cos(_HARMONICS[:, None] * theta + (2 * math.pi) * u[1::2, None])
+    waves *= (roughness * u[0::2] / _HARMONICS)[:, None]
     r = np.ones(n)
-    for k in range(2, 7):
-        r += rng.uniform(0, roughness) / k * np.cos(k * theta + rng.uniform(0, 2 * math.pi))
+    for w in waves:
+        r += w
     r *= 1 + rng.uniform(-0.3, 0.3, n) * roughness
     r = np.maximum(r, 0.25)
-    xy = np.c_[elongation * r * np.cos(theta), r * np.sin(theta)]
+    xy = np.empty((n, 2))
+    np.multiply(elongation * r, np.cos(theta), out=xy[:, 0])
+    np.multiply(r, np.sin(theta), out=xy[:, 1])
     a = rng.normal(0.0, 0.2)  # knots run roughly along the grain
     c, s = math.cos(a), math.sin(a)
     return xy @ np.array([[c, s], [-s, c]])
@@ -85,10 +95,17 @@ class PanelGenerator:
         self._kinds = [DefectKind(k) for k in self.cfg.kind_weights]
         w = np.array(list(self.cfg.kind_weights.values()), dtype=float)
         self._kind_p = w / w.sum()
+        self._kind_cdf = self._kind_p.cumsum()
+        self._kind_cdf /= self._kind_cdf[-1]
         lw = np.array(self.cfg.length_weights, dtype=float)
         self._len_p = lw / lw.sum()
 
     # -- one defect ------------------------------------------------------------------------
+    def _kind(self) -> DefectKind:
+        """The kind of the next defect, ~ ``kind_weights``: one uniform draw against the
+        cumulative weights, exactly what ``rng.choice(len(kinds), p=weights)`` does."""
+        return self._kinds[int(self._kind_cdf.searchsorted(self.rng.random(), side="right"))]
+
     def size_class(self) -> str:
         """The size class of the next defect: "single", "few" or "big" (configured shares)."""
         u = self.rng.random()
@@ -100,30 +117,37 @@ class PanelGenerator:
 
     def defect_polygon(self, size_class: str | None = None) -> Polygon:
         """A defect contour around the origin whose minimum enclosing radius fits its class."""
+        return Polygon(self._defect_ring(size_class))
+
+    def _defect_ring(self, size_class: str | None = None) -> np.ndarray:
+        """The vertices (n, 2) of :meth:`defect_polygon` (without the closing repeat)."""
         cfg, rng = self.cfg, self.rng
         cls = size_class or self.size_class()
         lo, hi = {"single": cfg.single_radius, "few": cfg.few_radius, "big": cfg.big_radius}[cls]
         n = int(rng.integers(cfg.vertices[0], cfg.vertices[1] + 1))
         xy = random_defect_shape(rng, n, cfg.roughness, rng.uniform(*cfg.elongation))
-        poly = Polygon(xy)
         target = rng.uniform(lo, hi) * cfg.patch_radius
-        scale = target / shapely.minimum_bounding_radius(poly)
-        centre = np.array(shapely.minimum_bounding_circle(poly).centroid.coords[0])
-        return Polygon((xy - centre) * scale)
+        # The minimum enclosing circle of a polygon is that of its convex hull (GEOS takes
+        # the hull first itself): one hull, then the radius and the circle from it.
+        hull = shapely.convex_hull(shapely.polygons(xy))
+        scale = target / shapely.minimum_bounding_radius(hull)
+        centre = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(hull)))
+        return (xy - centre[0]) * scale
 
     def _place(
-        self, shape: Polygon, outline: Polygon, length: float, width: float
+        self, ring: np.ndarray, inner: Polygon, length: float, width: float
     ) -> Polygon | None:
-        """Shift ``shape`` to a random spot inside ``outline`` (None after 50 misses)."""
-        x0, y0, x1, y1 = shape.bounds
+        """Shift the contour ``ring`` (n, 2) to a random spot inside ``inner`` (the outline
+        shrunk by the edge margin, prepared); None after 50 misses."""
+        x0, y0 = ring.min(axis=0)
+        x1, y1 = ring.max(axis=0)
         m = self.cfg.edge_margin
-        inner = shapely.buffer(outline, -m) if m > 0 else outline
         for _ in range(50):
             if x1 - x0 + 2 * m >= length or y1 - y0 + 2 * m >= width:
                 return None
             dx = self.rng.uniform(m - x0, length - m - x1)
             dy = self.rng.uniform(m - y0, width - m - y1)
-            cand = shapely.transform(shape, lambda c, dx=dx, dy=dy: c + [dx, dy])
+            cand = Polygon(ring + [dx, dy])
             if inner.contains(cand):
                 return cand
         return None
@@ -135,17 +159,20 @@ class PanelGenerator:
                                                                       * rng.standard_normal()))
         n = int(rng.poisson(density * outline.area))
         out: list[Defect] = []
+        if not n:
+            return ()
+        m = cfg.edge_margin
+        inner = shapely.buffer(outline, -m) if m > 0 else outline
+        shapely.prepare(inner)
         for _ in range(n):
-            poly = self._place(self.defect_polygon(), outline, length, width)
+            poly = self._place(self._defect_ring(), inner, length, width)
             if poly is None:
                 continue
-            kind = self._kinds[int(rng.choice(len(self._kinds), p=self._kind_p))]
-            out.append(Defect(f"{panel_id}-{side[0]}{len(out):03d}", poly, kind))
+            out.append(Defect(f"{panel_id}-{side[0]}{len(out):03d}", poly, self._kind()))
             if rng.random() < cfg.duplicate_share:
                 dup = self._duplicate(poly, outline)
                 if dup is not None:
-                    kind2 = self._kinds[int(rng.choice(len(self._kinds), p=self._kind_p))]
-                    out.append(Defect(f"{panel_id}-{side[0]}{len(out):03d}", dup, kind2))
+                    out.append(Defect(f"{panel_id}-{side[0]}{len(out):03d}", dup, self._kind()))
         return tuple(out)
 
     def _duplicate(self, poly: Polygon, outline: Polygon) -> Polygon | None:
