@@ -1,0 +1,137 @@
+"""Digest of every simulated result of a few fixed runs: proof that a speed-up changed nothing.
+
+Runs, each with a fixed seed and one shared program cache:
+
+* ``envisaged`` 8 h, kinematic fidelity (the shift of issue #7),
+* ``envisaged`` 0.5 h, dynamic fidelity,
+* ``prototype`` 1 h (kinematic),
+* ``fig5_3`` (the single-robot scenario),
+
+and digests (SHA-256) every table of each run's ``results.sqlite`` (its ``CREATE TABLE``
+statement, i.e. the declared column types, and every row in stored order with the Python
+type of every value, so ``1`` and ``1.0`` differ), the Parquet exports (values and dtypes)
+and ``kpis.json``.  Fields that measure the machine, not the simulation, are left out:
+``wall_seconds`` (KPIs) and the cache counters ``program_cache_hits`` /
+``programs_computed`` (they depend on what the cache held before the run).  The programs'
+``wall_time`` column is kept: with a shared cache it is the time stored when the program
+was first computed, the same in every later run.
+
+Run:
+    PYTHONPATH=$PWD python benchmarks/compare_results.py --write /tmp/ref.json   # reference
+    PYTHONPATH=$PWD python benchmarks/compare_results.py --check /tmp/ref.json   # after a change
+
+``--cache`` names the shared program cache (default: a file in the system temp folder, kept
+between invocations so that the reference and the check see the same stored programs).
+The exit status is 1 if any digest differs from the reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sqlite3
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+
+import linesim
+
+#: (name, layout, run keyword arguments)
+CASES: list[tuple[str, str, dict]] = [
+    ("envisaged_8h_kinematic", "envisaged", {"hours": 8.0, "fidelity": "kinematic", "seed": 3}),
+    ("envisaged_0.5h_dynamic", "envisaged", {"hours": 0.5, "fidelity": "dynamic", "seed": 5,
+                                             "warmup": 0.1}),
+    ("prototype_1h", "prototype", {"hours": 1.0, "seed": 7}),
+    ("fig5_3", "fig5_3", {"seed": 11}),
+]
+
+#: KPI keys that measure the machine or the cache state, not the simulated plant.
+MACHINE_KEYS = ("wall_seconds", "program_cache_hits", "programs_computed")
+
+
+def _sha(*parts: object) -> hashlib._Hash:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(repr(p).encode())
+    return h
+
+
+def digest_store(path: Path) -> dict[str, str]:
+    """One digest per table of a results store (schema and rows with value types)."""
+    con = sqlite3.connect(path)
+    try:
+        out = {}
+        for name, sql in con.execute(
+                "SELECT name, sql FROM sqlite_master WHERE type = 'table' ORDER BY name"):
+            h = _sha(sql)
+            rows = con.execute(f'SELECT * FROM "{name}" ORDER BY rowid')
+            if name == "kpis":
+                rows = ((k, v) for k, v in rows if k not in MACHINE_KEYS)
+            for row in rows:
+                h.update(repr(tuple((type(v).__name__, v) for v in row)).encode())
+            out[f"sqlite:{name}"] = h.hexdigest()
+        return out
+    finally:
+        con.close()
+
+
+def digest_run(out: Path) -> dict[str, str]:
+    """Digests of everything a run wrote to ``out`` that the simulation determines."""
+    d = digest_store(out / "results.sqlite")
+    for pq in sorted((out / "parquet").glob("*.parquet")):
+        df = pd.read_parquet(pq)
+        h = _sha(list(df.columns), [str(t) for t in df.dtypes])
+        h.update(pd.util.hash_pandas_object(df, index=True).values.tobytes())
+        d[f"parquet:{pq.stem}"] = h.hexdigest()
+    kpis = json.loads((out / "kpis.json").read_text())
+    for k in MACHINE_KEYS:
+        kpis.pop(k, None)
+    d["kpis.json"] = hashlib.sha256(json.dumps(kpis, sort_keys=True).encode()).hexdigest()
+    return d
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--write", type=Path, help="write the digests to this JSON file")
+    g.add_argument("--check", type=Path, help="compare the digests with this JSON file")
+    ap.add_argument("--cache", type=Path,
+                    default=Path(tempfile.gettempdir()) / "linesim_compare_programs.sqlite")
+    ap.add_argument("--only", nargs="*", help="run only these cases (names)")
+    args = ap.parse_args()
+    digests: dict[str, dict[str, str]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, layout, kw in CASES:
+            if args.only and name not in args.only:
+                continue
+            out = Path(tmp) / name
+            t = time.perf_counter()
+            linesim.run(layout, out=out, cache=args.cache, report=False, **kw)
+            digests[name] = digest_run(out)
+            print(f"{name:26s} {time.perf_counter() - t:6.1f} s wall", flush=True)
+    if args.write:
+        args.write.write_text(json.dumps(digests, indent=1, sort_keys=True))
+        print(f"wrote {sum(map(len, digests.values()))} digests to {args.write}")
+        return 0
+    if args.check:
+        ref = json.loads(args.check.read_text())
+        bad = 0
+        for name, d in digests.items():
+            for key in sorted(set(d) | set(ref.get(name, {}))):
+                a, b = d.get(key), ref.get(name, {}).get(key)
+                if a != b:
+                    bad += 1
+                    print(f"DIFFERENT  {name} {key}: {a} != reference {b}")
+        n = sum(map(len, digests.values()))
+        print(f"{n - bad}/{n} digests identical to {args.check}" + ("" if bad else " (all)"))
+        return 1 if bad else 0
+    print(json.dumps(digests, indent=1, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
