@@ -132,6 +132,15 @@ class Availability:
             yield self._change
         self._busy += 1
 
+    def begin_now(self) -> bool:
+        """:meth:`begin` without waiting: True (and the action counted as in progress) if
+        the station may start it now, else False and nothing changes (wait with
+        :meth:`begin`).  Saves a generator per action on the hot path of the robots."""
+        if self.available:
+            self._busy += 1
+            return True
+        return False
+
     def end(self) -> None:
         """The action in progress is done (a safe point)."""
         self._busy -= 1

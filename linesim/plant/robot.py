@@ -208,6 +208,13 @@ class _Machine:
         self.robot = robot
         self.name = name
         self.states = states
+        # the names the probes write, made once (the state machines run ~10^5 transitions
+        # per shift)
+        self.component = f"{robot.name}.{name}"
+        self._codes = {s: (int(s), s.name.lower()) for s in states}
+        self._sig_id = f"{self.component}.id"
+        self._sig_elv = f"{self.component}.elv"
+        self._sig_clp = f"{self.component}.clp"
         self.state: IntEnum = states(0)
         self.panel: PanelOnLine | None = None
         self.elevated = False
@@ -218,32 +225,33 @@ class _Machine:
     def enter(self, state: IntEnum) -> None:
         r = self.robot
         self.state = state
-        self.last_change = r.env.now
-        r.log.state(r.env.now, f"{r.name}.{self.name}", int(state), state.name.lower(),
-                    self.panel.id if self.panel else None)
+        now = self.last_change = r.env.now
+        code, name = self._codes[state]
+        panel = self.panel
+        r.log.state(now, self.component, code, name, None if panel is None else panel.job.panel)
         r.changed()
 
     def assign(self, panel: PanelOnLine | None) -> None:
         self.panel = panel
         r = self.robot
-        r.log.signal(r.env.now, f"{r.name}.{self.name}.id", r.panel_number(panel))
+        r.log.signal(r.env.now, self._sig_id, r.panel_number(panel))
         r.changed()
 
     def set_elevated(self, value: bool) -> Generator:
         if self.elevated != value:
-            yield self.robot.env.timeout(self.robot.cfg.t_lift)
+            r = self.robot
+            yield r.env.timeout(r.cfg.t_lift)
             self.elevated = value
-            self.robot.log.signal(self.robot.env.now, f"{self.robot.name}.{self.name}.elv",
-                                  float(value))
-            self.robot.changed()
+            r.log.signal(r.env.now, self._sig_elv, float(value))
+            r.changed()
 
     def set_clamped(self, value: bool) -> Generator:
         if self.clamped != value:
-            yield self.robot.env.timeout(self.robot.cfg.t_clamp)
+            r = self.robot
+            yield r.env.timeout(r.cfg.t_clamp)
             self.clamped = value
-            self.robot.log.signal(self.robot.env.now, f"{self.robot.name}.{self.name}.clp",
-                                  float(value))
-            self.robot.changed()
+            r.log.signal(r.env.now, self._sig_clp, float(value))
+            r.changed()
 
 
 class Robot:
@@ -297,6 +305,13 @@ class Robot:
         self._lim_x = self.limits.x.as_tuple()
         self._lim_y = self.limits.y.as_tuple()
         self._ctrl: dict[str, bool] = {}
+        # signal names of the controllers by mode (5.1: coupled switches both tables) and
+        # of the tool trigger, made once
+        self._ctrl_keys = {mode: tuple(f"{name}.{tab}.ctrl" for tab in tables)
+                           for mode, tables in (("table1", ("table1",)),
+                                                ("table2", ("table2",)),
+                                                ("coupled", ("table1", "table2")))}
+        self._sig_tool = f"{name}.tool.trg"
         self.log = log or EventLog()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         if positioner is None and (self.cfg.camera_dropout > 0.0
@@ -367,9 +382,16 @@ class Robot:
         return self._numbers.setdefault(panel.id, len(self._numbers) + 1)
 
     def changed(self) -> None:
-        """Wake every process waiting for a change of the robot's state."""
-        ev, self._change = self._change, self.env.event()
-        ev.succeed()
+        """Wake every process waiting for a change of the robot's state.
+
+        With nobody waiting no event is needed: the pending one stays (untriggered) for
+        the next waiter, which is what a fresh event would be.  An event without callbacks
+        does nothing when processed, and leaving it out keeps the order of all others
+        (SimPy orders simultaneous events by their scheduling sequence)."""
+        ev = self._change
+        if ev.callbacks:
+            self._change = self.env.event()
+            ev.succeed()
 
     def wait_until(self, predicate: Callable[[], bool]) -> Generator:
         while not predicate():
@@ -460,10 +482,12 @@ class Robot:
         Returns whether the panel was confirmed on target."""
         yield from self._interlock(panel, step.x)
         attempts = self.cfg.positioning_retries + 1
+        av = self.avail
         for attempt in range(1, attempts + 1):
-            yield from self.avail.begin()
+            if not av.begin_now():
+                yield from av.begin()
             res = yield from self._position_once(panel, step, index)
-            self.avail.end()
+            av.end()
             confirmed = bool(getattr(res, "confirmed", True))
             if self.cfg.p_unconfirmed > 0.0 and self.fault_rng.random() < self.cfg.p_unconfirmed:
                 confirmed = False  # injected fault (issue #8)
@@ -495,30 +519,31 @@ class Robot:
     def _controllers(self, mode: str, on: bool) -> None:
         """Signal the real-time controllers of the table(s) of ``mode`` on or off (5.1:
         switched on and reset on entering a Position State, off for the patching action)."""
-        tables = ("table1", "table2") if mode == "coupled" else (mode,)
-        for tab in tables:
-            key = f"{self.name}.{tab}.ctrl"
-            if self._ctrl.get(key) != on:
-                self._ctrl[key] = on
+        ctrl = self._ctrl
+        for key in self._ctrl_keys[mode]:
+            if ctrl.get(key) != on:
+                ctrl[key] = on
                 self.log.signal(self.env.now, key, float(on))
 
     def _position_once(self, panel: PanelOnLine, step: RobotStep, index: int) -> Generator:
-        self._controllers(step.mode, True)
-        start = (panel.x, panel.y)
-        res = self.positioner(step.mode, start, (step.x, step.y), panel_mass=panel.job.mass,
-                              panel_length=panel.job.length, fidelity=self.cfg.fidelity,
+        mode, job, log = step.mode, panel.job, self.log
+        self._controllers(mode, True)
+        x0, y0 = panel.x, panel.y
+        res = self.positioner(mode, (x0, y0), (step.x, step.y), panel_mass=job.mass,
+                              panel_length=job.length, fidelity=self.cfg.fidelity,
                               rng=self.rng)
         t0 = self.env.now
+        duration = res.duration
         x_true, y_true = step.x + res.error_x, step.y + res.error_y
-        tx = p2p_duration_scalar(x_true - panel.x, *self._lim_x)
-        ty = p2p_duration_scalar(y_true - panel.y, *self._lim_y)
-        t_move = min(max(tx, ty), res.duration)
-        self.log.add("motion", station=self.name, panel=panel.id, start=t0, end=t0 + res.duration, t_move=t_move,
-                     x0=panel.x, x1=x_true, y0=panel.y, y1=y_true, profile="p2p", by=step.mode)
-        self.log.add("positioning", station=self.name, panel=panel.id, side=panel.job.side, step=index,
-                     kind=step.kind, mode=step.mode, start=t0, duration=res.duration,
-                     error_x=res.error_x, error_y=res.error_y, updates=res.updates)
-        yield self.env.timeout(res.duration)
+        tx = p2p_duration_scalar(x_true - x0, *self._lim_x)
+        ty = p2p_duration_scalar(y_true - y0, *self._lim_y)
+        t_move = min(max(tx, ty), duration)
+        log.add("motion", station=self.name, panel=job.panel, start=t0, end=t0 + duration,
+                t_move=t_move, x0=x0, x1=x_true, y0=y0, y1=y_true, profile="p2p", by=mode)
+        log.add("positioning", station=self.name, panel=job.panel, side=job.side, step=index,
+                kind=step.kind, mode=mode, start=t0, duration=duration,
+                error_x=res.error_x, error_y=res.error_y, updates=res.updates)
+        yield self.env.timeout(duration)
         panel.x, panel.y = x_true, y_true
         for m in (self.t1, self.t2):
             if m.panel is panel:
@@ -528,9 +553,13 @@ class Robot:
 
     def _interlock(self, panel: PanelOnLine, x_to: float) -> Generator:
         """Keep the gap to the panel ahead (on XY-Table 2 or moving out)."""
+        gap = self.cfg.min_panel_gap
+
         def clear() -> bool:
-            ahead = [p for p in (self.t2.panel, *self.outfeed) if p is not None and p is not panel]
-            return all(x_to <= p.rear - self.cfg.min_panel_gap for p in ahead)
+            ahead = self.t2.panel
+            if ahead is not None and ahead is not panel and not x_to <= ahead.rear - gap:
+                return False
+            return all(x_to <= p.rear - gap for p in self.outfeed if p is not panel)
 
         if not clear():
             t0 = self.env.now
@@ -573,18 +602,20 @@ class Robot:
                done_by: str) -> Generator:
         """Patch State (5.1): controllers off, tool activated for T_p, position marked."""
         self._controllers(step.mode, False)
+        env, log, av = self.env, self.log, self.avail
         with self.tool.request() as req:
             yield req
-            yield from self.avail.begin()
-            t0 = self.env.now
-            self.log.signal(t0, f"{self.name}.tool.trg", 1.0)
-            yield self.env.timeout(self.cfg.t_patch)
-            self.log.signal(self.env.now, f"{self.name}.tool.trg", 0.0)
-            self.avail.end()
+            if not av.begin_now():
+                yield from av.begin()
+            t0 = env.now
+            log.signal(t0, self._sig_tool, 1.0)
+            yield env.timeout(self.cfg.t_patch)
+            log.signal(env.now, self._sig_tool, 0.0)
+            av.end()
         panel.done.append(step.patch if step.patch is not None else -1)
         x_pi, y_pi = step.panel_xy if step.panel_xy is not None else (step.x, float("nan"))
-        self.log.add("patches", station=self.name, panel=panel.id, side=panel.job.side, order=step.patch,
-                     x=x_pi, y=y_pi, done_by=done_by, start=t0, end=self.env.now)
+        log.add("patches", station=self.name, panel=panel.job.panel, side=panel.job.side,
+                order=step.patch, x=x_pi, y=y_pi, done_by=done_by, start=t0, end=env.now)
 
     def _position_and_patch(self, m: _Machine, panel: PanelOnLine, until: StepKind,
                             position: IntEnum, patch: IntEnum, done_by: str) -> Generator:

@@ -44,6 +44,10 @@ class EventLog:
     def __init__(self) -> None:
         self._rows: dict[str, list[tuple[Any, ...]]] = defaultdict(list)
         self._open_states: dict[str, tuple[int, str, str | None, float]] = {}
+        # the three most frequent tables, bound once for their probes
+        self._states = self._rows["states"]
+        self._signals = self._rows["signals"]
+        self._events = self._rows["events"]
 
     # -- probes ------------------------------------------------------------------------
     def state(self, t: float, component: str, state: int, name: str,
@@ -51,19 +55,22 @@ class EventLog:
         """``component`` enters ``state`` at ``t`` (closes its previous state interval)."""
         prev = self._open_states.get(component)
         if prev is not None:
-            self._rows["states"].append((component, prev[0], prev[1], prev[2], prev[3], t))
+            self._states.append((component, prev[0], prev[1], prev[2], prev[3], t))
         self._open_states[component] = (state, name, panel, t)
 
     def signal(self, t: float, signal: str, value: float) -> None:
-        self._rows["signals"].append((t, signal, value))
+        self._signals.append((t, signal, value))
 
     def event(self, t: float, component: str, event: str, panel: str | None = None,
               detail: str = "") -> None:
-        self._rows["events"].append((t, component, event, panel, detail))
+        self._events.append((t, component, event, panel, detail))
 
     def add(self, table: str, **row: Any) -> None:
         """Append one row to ``table``; the keys must be exactly its columns."""
         cols = SCHEMA[table]
+        if tuple(row) == cols:  # the keywords in schema order (the probes' usual case)
+            self._rows[table].append(tuple(row.values()))
+            return
         if set(row) != set(cols):
             raise KeyError(f"{table}: expected columns {cols}, got {tuple(row)}")
         self._rows[table].append(tuple(row[c] for c in cols))
