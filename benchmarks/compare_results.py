@@ -10,9 +10,12 @@ Runs, each with a fixed seed and one shared program cache:
 and digests (SHA-256) every table of each run's ``results.sqlite`` (its ``CREATE TABLE``
 statement, i.e. the declared column types, and every row in stored order with the Python
 type of every value, so ``1`` and ``1.0`` differ), the Parquet exports (values and dtypes)
-and ``kpis.json``.  Fields that measure the machine, not the simulation, are left out:
+and ``kpis.json``, and the in-memory result tables (``RunResult.tables``: values, column
+names and dtypes).  Fields that measure the machine, not the simulation, are left out:
 ``wall_seconds`` (KPIs) and the cache counters ``program_cache_hits`` /
-``programs_computed`` (they depend on what the cache held before the run).  The programs'
+``programs_computed`` (they depend on what the cache held before the run), and the folder
+of the layout file in the ``run`` table (only its name is kept, so that two checkouts
+compare equal).  The programs'
 ``wall_time`` column is kept: with a shared cache it is the time stored when the program
 was first computed, the same in every later run.
 
@@ -71,6 +74,9 @@ def digest_store(path: Path) -> dict[str, str]:
             rows = con.execute(f'SELECT * FROM "{name}" ORDER BY rowid')
             if name == "kpis":
                 rows = ((k, v) for k, v in rows if k not in MACHINE_KEYS)
+            elif name == "run":  # the layout's file name, not the folder of the checkout
+                rows = ((k, json.dumps(Path(json.loads(v)).name) if k == "source" else v)
+                        for k, v in rows)
             for row in rows:
                 h.update(repr(tuple((type(v).__name__, v) for v in row)).encode())
             out[f"sqlite:{name}"] = h.hexdigest()
@@ -79,14 +85,22 @@ def digest_store(path: Path) -> dict[str, str]:
         con.close()
 
 
-def digest_run(out: Path) -> dict[str, str]:
-    """Digests of everything a run wrote to ``out`` that the simulation determines."""
-    d = digest_store(out / "results.sqlite")
-    for pq in sorted((out / "parquet").glob("*.parquet")):
-        df = pd.read_parquet(pq)
-        h = _sha(list(df.columns), [str(t) for t in df.dtypes])
+def digest_frame(df: pd.DataFrame) -> str:
+    """Digest of a DataFrame's columns, dtypes and values (row order included)."""
+    h = _sha(list(df.columns), [str(t) for t in df.dtypes])
+    if len(df):
         h.update(pd.util.hash_pandas_object(df, index=True).values.tobytes())
-        d[f"parquet:{pq.stem}"] = h.hexdigest()
+    return h.hexdigest()
+
+
+def digest_run(out: Path, tables: dict[str, pd.DataFrame]) -> dict[str, str]:
+    """Digests of everything a run wrote to ``out`` and returned (``tables``) that the
+    simulation determines."""
+    d = digest_store(out / "results.sqlite")
+    for name, df in sorted(tables.items()):
+        d[f"table:{name}"] = digest_frame(df)
+    for pq in sorted((out / "parquet").glob("*.parquet")):
+        d[f"parquet:{pq.stem}"] = digest_frame(pd.read_parquet(pq))
     kpis = json.loads((out / "kpis.json").read_text())
     for k in MACHINE_KEYS:
         kpis.pop(k, None)
@@ -110,8 +124,8 @@ def main() -> int:
                 continue
             out = Path(tmp) / name
             t = time.perf_counter()
-            linesim.run(layout, out=out, cache=args.cache, report=False, **kw)
-            digests[name] = digest_run(out)
+            res = linesim.run(layout, out=out, cache=args.cache, report=False, **kw)
+            digests[name] = digest_run(out, res.tables)
             print(f"{name:26s} {time.perf_counter() - t:6.1f} s wall", flush=True)
     if args.write:
         args.write.write_text(json.dumps(digests, indent=1, sort_keys=True))
