@@ -47,6 +47,7 @@ the panel while ``[x - L, x]`` overlaps its range), ``y`` its lateral position.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
@@ -185,11 +186,13 @@ def _pack(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...], tuple[f
 
 
 def _check_point(name: str, value: object) -> tuple[float, float]:
+    # (scalar checks with math, not numpy: this runs twice per action, ~10^5 times a shift)
     try:
-        x, y = (float(v) for v in value)  # type: ignore[union-attr]
+        x, y = value  # type: ignore[misc]
+        x, y = float(x), float(y)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a pair (x, y) of numbers in m, got {value!r}") from None
-    if not (np.isfinite(x) and np.isfinite(y)):
+    if not (math.isfinite(x) and math.isfinite(y)):
         raise ValueError(f"{name} must be finite, got {(x, y)!r}")
     return x, y
 
@@ -240,9 +243,9 @@ def simulate_positioning(
         raise ValueError(f"fidelity must be 'dynamic' or 'kinematic', got {fidelity!r}")
     x0, y0 = _check_point("start", start)
     x1, y1 = _check_point("target", target)
-    if not (np.isfinite(panel_mass) and panel_mass > 0):
+    if not (math.isfinite(panel_mass) and panel_mass > 0):
         raise ValueError(f"panel_mass must be a positive finite mass in kg, got {panel_mass!r}")
-    if not (np.isfinite(panel_length) and panel_length > 0):
+    if not (math.isfinite(panel_length) and panel_length > 0):
         raise ValueError(
             f"panel_length must be a positive finite length in m, got {panel_length!r}"
         )

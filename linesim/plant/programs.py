@@ -53,11 +53,15 @@ def optimizer_fingerprint(optimizer: OptimizerConfig) -> bytes:
 
 
 def program_key(panel: Panel, side: str, optimizer: OptimizerConfig, *,
-                _opt: bytes | None = None) -> str:
-    """Hash of everything a side's program depends on (panel, side, optimiser settings)."""
+                _opt: bytes | None = None, _panel: bytes | None = None) -> str:
+    """Hash of everything a side's program depends on (panel, side, optimiser settings).
+
+    ``_opt`` and ``_panel`` pass :func:`optimizer_fingerprint` and
+    :func:`panel_fingerprint` when the caller already has them (one per run, one per panel
+    for all its sides)."""
     h = hashlib.sha256()
     h.update(f"v{CACHE_VERSION}:{side}:".encode())
-    h.update(panel_fingerprint(panel))
+    h.update(_panel if _panel is not None else panel_fingerprint(panel))
     h.update(_opt if _opt is not None else optimizer_fingerprint(optimizer))
     return h.hexdigest()
 
@@ -192,8 +196,10 @@ class ProgramProvider:
         batch = [self.panels[i] for i in range(self._next, upto)]
         for k, p in enumerate(batch):
             self._index[p.id] = self._next + k
+            fp = panel_fingerprint(p)
             for s in self.sides:
-                self.keys[(p.id, s)] = program_key(p, s, self.optimizer, _opt=self._opt)
+                self.keys[(p.id, s)] = program_key(p, s, self.optimizer, _opt=self._opt,
+                                                   _panel=fp)
         self._next = upto
         found = (self.cache.get_many([self.keys[(p.id, s)] for p in batch for s in self.sides])
                  if self.cache is not None else {})
