@@ -37,6 +37,10 @@ def write_store(path: str | Path, tables: Mapping[str, pd.DataFrame],
         tmp.unlink()
     con = sqlite3.connect(tmp)
     try:
+        # no journal and no fsync while writing: the file is a temporary one that only
+        # replaces the store once complete (an interrupted write leaves no store at all)
+        con.execute("PRAGMA journal_mode=OFF")
+        con.execute("PRAGMA synchronous=OFF")
         for name, df in tables.items():
             df.to_sql(name, con, index=False, if_exists="replace")
         pd.DataFrame({"key": list(kpis), "value": [json.dumps(v) for v in kpis.values()]}
