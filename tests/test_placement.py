@@ -353,3 +353,44 @@ def test_property_placement_covers_and_never_exceeds_the_lattice(seed, size, n, 
     assert p.feasible == (p.reason is None)
     if p.feasible:
         _independent_constraint_check(p, d, PlacementConfig())
+
+
+def _stepped_outline(rng) -> Polygon:
+    """A non-convex panel outline: four laths with stepped ends (2.4, Figure 2.5)."""
+    start = rng.uniform(0, 0.01, 4)
+    end = 2.015 - rng.uniform(0, 0.01, 4)
+    boxes = [shapely.box(start[i], i * 0.515 / 4, end[i], (i + 1) * 0.515 / 4) for i in range(4)]
+    return shapely.union_all(boxes)
+
+
+@settings(max_examples=40)
+@given(seed=st.integers(0, 2**32 - 1), size=st.floats(0.3, 3.0), n=st.integers(3, 150),
+       k=st.integers(1, 6), edge=st.booleans())
+def test_compiled_patch_areas_equal_the_shapely_overlays(seed, size, n, k, edge):
+    """The compiled clipping areas of check_constraints' fast path against GEOS overlays:
+    defect and outline inside each patch polygon and inside each lens of two patches."""
+    from linesim.optimize import _placement_kernels as kern
+    from linesim.optimize.placement import _circle_ring_xy, _defect_areas, circle_polygons
+
+    rng = np.random.default_rng(seed)
+    outline = _stepped_outline(rng)
+    at = (rng.uniform(0.004, 0.03), 0.25) if edge else (1.0, rng.uniform(0.02, 0.49))
+    d = defect(rng, size, n, at=at)
+    centers = np.array(at) + rng.normal(0, size * R, (k, 2))
+    phase = rng.uniform(0, 2 * math.pi)
+    polys = circle_polygons(centers, R, phase)
+    i, j = np.triu_indices(k, 1)
+    kx, ky = _circle_ring_xy(R, phase)
+    dring = shapely.get_coordinates(d.exterior)[:-1]
+    oring = shapely.get_coordinates(outline.exterior)[:-1]
+    out = np.empty(k)
+    a = kern.patch_solid_areas(centers, kx, ky, dring[:, 0].copy(), dring[:, 1].copy(),
+                               oring[:, 0].copy(), oring[:, 1].copy(), i, j, out)
+    wood = lambda g: shapely.area(shapely.intersection(g, outline)) - shapely.area(  # noqa: E731
+        shapely.intersection(g, d))
+    lens = wood(shapely.intersection(polys[i], polys[j])) if k > 1 else np.zeros(0)
+    want = wood(polys) - np.bincount(i, lens, minlength=k) - np.bincount(j, lens, minlength=k)
+    assert a == pytest.approx(shapely.area(polys[0]), rel=1e-12, abs=0)
+    np.testing.assert_allclose(out, want, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(_defect_areas(centers, d, R, phase),
+                               shapely.area(shapely.intersection(polys, d)), rtol=0, atol=1e-16)

@@ -465,3 +465,170 @@ def scan_solid_bounds(rx, ry, order, flat, j0, j1, n_y, n_x, step_x, step_y, rad
             continue
         return j, True
     return j1, False
+
+
+# ----------------------------------------------------------------------------------------
+# Exact areas of a polygon inside the inscribed patch polygons (check_constraints)
+#
+# The solid wood of a patch (3.1b) is measured on the regular polygon inscribed in its circle
+# (``placement.CIRCLE_VERTICES``-gon).  Clipping a simple polygon (the defect or the panel
+# outline, non-convex allowed) by a convex one with Sutherland-Hodgman gives a polygon that
+# may have degenerate edges, but whose area is exactly the area of the intersection; the
+# lens of two patches is convex, so "clip by one, then by the other" measures the polygon
+# inside both.  These replace GEOS overlays (the same areas up to rounding, ~1e-19 m^2).
+
+
+@njit(cache=True)
+def _clip_edges(buf, src, m, kx, ky, ox, oy, mask):
+    """Clip the polygon in ``buf[src], buf[src + 1]`` (its first ``m`` vertices) by the
+    half-planes left of the edges of the closed convex CCW ring ``(kx + ox, ky + oy)`` whose
+    ``mask`` is set; returns ``(m, src, buf)`` (``buf`` (4, *) is grown when needed)."""
+    ne = kx.shape[0] - 1
+    for e in range(ne):
+        if not mask[e]:
+            continue
+        if buf.shape[1] < 2 * m + 2:
+            grown = np.empty((4, 4 * m + 8))
+            grown[src : src + 2, :m] = buf[src : src + 2, :m]
+            buf = grown
+        x0 = kx[e] + ox
+        y0 = ky[e] + oy
+        ex = kx[e + 1] + ox - x0
+        ey = ky[e + 1] + oy - y0
+        bx = buf[src]
+        by = buf[src + 1]
+        nx = buf[2 - src]
+        ny = buf[3 - src]
+        k = 0
+        sj = ex * (by[0] - y0) - ey * (bx[0] - x0)  # >= 0: inside (left of the edge)
+        for i in range(m):
+            j = i + 1 if i + 1 < m else 0
+            si = sj
+            sj = ex * (by[j] - y0) - ey * (bx[j] - x0)
+            if si >= 0.0:
+                nx[k] = bx[i]
+                ny[k] = by[i]
+                k += 1
+            if (si >= 0.0) != (sj >= 0.0):
+                t = si / (si - sj)
+                nx[k] = bx[i] + t * (bx[j] - bx[i])
+                ny[k] = by[i] + t * (by[j] - by[i])
+                k += 1
+        m = k
+        src = 2 - src
+        if m == 0:
+            break
+    return m, src, buf
+
+
+@njit(cache=True)
+def _ring_area(bx, by, m):
+    """Area of the polygon of the first ``m`` vertices (shoelace, either orientation)."""
+    if m < 3:
+        return 0.0
+    s = 0.0
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        s += bx[i] * by[j] - bx[j] * by[i]
+    return abs(0.5 * s)
+
+
+@njit(cache=True)
+def _clip_convex(buf, src, m, kx, ky, ox, oy, mask):
+    """Clip by the convex ring ``(kx + ox, ky + oy)``: first by its bounding box, then by the
+    ring's edges that some vertex of the box-clipped polygon violates (a half-plane that holds
+    every vertex holds the polygon and every point clipping creates, which lie on its edges)."""
+    ne = kx.shape[0] - 1
+    x_lo = np.inf
+    x_hi = -np.inf
+    y_lo = np.inf
+    y_hi = -np.inf
+    for e in range(ne):
+        x_lo = min(x_lo, kx[e])
+        x_hi = max(x_hi, kx[e])
+        y_lo = min(y_lo, ky[e])
+        y_hi = max(y_hi, ky[e])
+    box_x = np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
+    box_y = np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
+    m, src, buf = _clip_edges(buf, src, m, box_x, box_y, ox, oy, np.ones(4, np.bool_))
+    if m == 0:
+        return m, src, buf
+    bx = buf[src]
+    by = buf[src + 1]
+    for e in range(ne):
+        x0 = kx[e] + ox
+        y0 = ky[e] + oy
+        ex = kx[e + 1] + ox - x0
+        ey = ky[e + 1] + oy - y0
+        mask[e] = False
+        for i in range(m):
+            if ex * (by[i] - y0) - ey * (bx[i] - x0) < 0.0:
+                mask[e] = True
+                break
+    return _clip_edges(buf, src, m, kx, ky, ox, oy, mask)
+
+
+@njit(cache=True)
+def _area_inside(sx, sy, cx, cy, kx, ky, ox2, oy2, two, buf, mask):
+    """Area of the polygon ``(sx, sy)`` inside the ring ``(kx, ky)`` at ``(cx, cy)`` and, when
+    ``two``, also inside the same ring at ``(cx + ox2, cy + oy2)``; coordinates relative to
+    ``(cx, cy)`` for accuracy.  Returns ``(area, buf)``."""
+    m = sx.shape[0]
+    if buf.shape[1] < 2 * m + 8:
+        buf = np.empty((4, 4 * m + 8))
+    for i in range(m):
+        buf[0, i] = sx[i] - cx
+        buf[1, i] = sy[i] - cy
+    m, src, buf = _clip_convex(buf, 0, m, kx, ky, 0.0, 0.0, mask)
+    if two and m > 0:
+        m, src, buf = _clip_convex(buf, src, m, kx, ky, ox2, oy2, mask)
+    return _ring_area(buf[src], buf[src + 1], m), buf
+
+
+@njit(cache=True)
+def patch_solid_areas(centers, kx, ky, dx, dy, olx, oly, pi, pj, out):
+    """Solid-wood area [m^2] of every patch on the lattice fast path of (3.1b).
+
+    ``centers`` (n, 2); ``kx, ky`` the closed CCW inscribed polygon of a patch about the
+    origin; ``dx, dy`` the defect ring and ``olx, oly`` the outline ring (open, any
+    orientation; the defect lies inside the outline).  With ``wood(X) = area(X & outline) -
+    area(X & defect)``: ``out[k] = wood(P_k) - sum of wood(P_i & P_j)`` over the listed pairs
+    ``(pi, pj)`` that contain k (the caller lists the overlapping pairs; on this path their
+    lenses are disjoint).  Returns the area of one patch polygon.
+    """
+    n = centers.shape[0]
+    ne = kx.shape[0] - 1
+    mask = np.empty(ne, np.bool_)
+    buf = np.empty((4, 4 * max(dx.shape[0], olx.shape[0]) + 8))
+    for k in range(n):
+        a_out, buf = _area_inside(olx, oly, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
+                                  False, buf, mask)
+        a_def, buf = _area_inside(dx, dy, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
+                                  False, buf, mask)
+        out[k] = a_out - a_def
+    for q in range(pi.shape[0]):
+        i = pi[q]
+        j = pj[q]
+        ox = centers[j, 0] - centers[i, 0]
+        oy = centers[j, 1] - centers[i, 1]
+        a_out, buf = _area_inside(olx, oly, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
+                                  True, buf, mask)
+        a_def, buf = _area_inside(dx, dy, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
+                                  True, buf, mask)
+        lens = a_out - a_def
+        out[i] -= lens
+        out[j] -= lens
+    return _ring_area(kx, ky, ne)
+
+
+@njit(cache=True)
+def patch_defect_areas(centers, kx, ky, dx, dy, out):
+    """Area [m^2] of the defect ring ``(dx, dy)`` inside each patch polygon ``(kx, ky)``
+    (closed CCW, about the origin) at ``centers``; writes ``out`` and returns OK."""
+    ne = kx.shape[0] - 1
+    mask = np.empty(ne, np.bool_)
+    buf = np.empty((4, 4 * dx.shape[0] + 8))
+    for k in range(centers.shape[0]):
+        out[k], buf = _area_inside(dx, dy, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
+                                   False, buf, mask)
+    return OK

@@ -145,6 +145,32 @@ def _circle_ring(radius: float, phase: float) -> np.ndarray:
     return ring
 
 
+@functools.lru_cache(maxsize=256)
+def _circle_ring_xy(radius: float, phase: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_circle_ring` closed (first vertex repeated), as contiguous x and y (CCW)."""
+    ring = _circle_ring(radius, phase)
+    x = np.append(ring[:, 0], ring[0, 0])
+    y = np.append(ring[:, 1], ring[0, 1])
+    x.flags.writeable = False
+    y.flags.writeable = False
+    return x, y
+
+
+def _xy(ring: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.ascontiguousarray(ring[:, 0]), np.ascontiguousarray(ring[:, 1])
+
+
+def _defect_areas(centers: np.ndarray, defect: Polygon, radius: float, phase: float
+                  ) -> np.ndarray:
+    """Area [m^2] of ``defect`` inside each circle's inscribed polygon (exact clipping)."""
+    centers = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+    kx, ky = _circle_ring_xy(float(radius), float(phase))
+    dx, dy = _xy(_ring(defect))
+    out = np.empty(len(centers))
+    _k.patch_defect_areas(centers, kx, ky, dx, dy, out)
+    return out
+
+
 def circle_polygons(centers: np.ndarray, radius: float, phase: float = 0.0) -> np.ndarray:
     """Regular ``CIRCLE_VERTICES``-gons inscribed in the circles (array of shapely Polygons)."""
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
@@ -179,6 +205,27 @@ class _WoodArea:
         shapely.prepare(outline)
         inside = outline.contains(defect)
         self.defect = defect if inside else shapely.intersection(defect, outline)
+        # The rings for the compiled exact areas (``patch_areas``): both one contour without
+        # holes (else the GEOS overlays below measure).
+        self.rings = None
+        d = self.defect
+        if (isinstance(d, Polygon) and not d.is_empty and not d.interiors
+                and not outline.interiors):
+            self.rings = (*_xy(_ring(d)), *_xy(_ring(outline)))
+
+    def patch_areas(self, centers: np.ndarray, radius: float, phase: float,
+                    pi: np.ndarray, pj: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """(area of one patch polygon, solid-wood area of each patch) for patch polygons
+        whose overlapping pairs ``(pi, pj)`` have disjoint lenses (the lattice fast path of
+        :func:`check_constraints`), by exact clipping; None when the rings are not simple."""
+        if self.rings is None:
+            return None
+        kx, ky = _circle_ring_xy(float(radius), float(phase))
+        out = np.empty(len(centers))
+        a = _k.patch_solid_areas(np.ascontiguousarray(centers, dtype=np.float64), kx, ky,
+                                 *self.rings, np.ascontiguousarray(pi, dtype=np.int64),
+                                 np.ascontiguousarray(pj, dtype=np.int64), out)
+        return a, out
 
     def area(self, geoms: np.ndarray) -> np.ndarray:
         geoms = np.asarray(geoms, dtype=object)
@@ -236,16 +283,23 @@ def check_constraints(
             k = int(np.flatnonzero(near.sum(axis=1) >= 6)[0])
             return False, f"patch {k} is surrounded by patches (no solid wood)", np.zeros(n)
     # (the exact areas only after the cheap tests above, which need none of them)
-    circles = circle_polygons(centers, r, phase)
-    area = shapely.area(circles)
     if wood is None:
         wood = _WoodArea(defect, outline)
-    solid_area = wood.area(circles)
+    i = j = np.zeros(0, dtype=np.int64)
     if n > 1:
         i, j = np.triu_indices(n, 1)
         close = np.hypot(*(centers[i] - centers[j]).T) < 2 * r
         i, j = i[close], j[close]
-        if cfg.max_overlap_fraction <= LATTICE_OVERLAP_FRACTION * (1 + 1e-5):
+    lattice_overlap = cfg.max_overlap_fraction <= LATTICE_OVERLAP_FRACTION * (1 + 1e-5)
+    fast = wood.patch_areas(centers, r, phase, i, j) if lattice_overlap or n == 1 else None
+    if fast is not None:  # the same areas as below, by compiled clipping
+        area, solid_area = fast
+    else:
+        circles = circle_polygons(centers, r, phase)
+        area = shapely.area(circles)
+        solid_area = wood.area(circles)
+    if n > 1 and fast is None:
+        if lattice_overlap:
             # Fast exact path: with every centre distance >= sqrt(3) R (checked above) no
             # point lies in three circles except the lattice triple points (the smallest
             # circle around three such centres has radius >= R), so the lenses of one
@@ -511,7 +565,7 @@ def _drop_redundant(
         return c
     circles = circle_polygons(c, radius + COVER_TOL, phase)
     # drop the circles that cover the least defect area first
-    unique = shapely.area(shapely.intersection(circles, defect))
+    unique = _defect_areas(c, defect, radius + COVER_TOL, phase)
     keep = np.ones(len(c), dtype=bool)
     # Exact early exit: a point of the defect (its boundary sampled at 1 mm) that is
     # clearly outside every other kept circle's polygon (which lies in the disk of radius
@@ -769,8 +823,7 @@ def place_patches(
                 break
             if points is None:
                 points = _sample_points(defect, cfg.refine_spacing)
-            circles = circle_polygons(centers, r + COVER_TOL, phase)
-            useful = shapely.area(shapely.intersection(circles, defect))
+            useful = _defect_areas(centers, defect, r + COVER_TOL, phase)
             found = None
             for i in np.argsort(useful, kind="stable")[: cfg.refine_starts]:
                 if deadline is not None and time.perf_counter() > deadline:
