@@ -534,37 +534,50 @@ def _ring_area(bx, by, m):
 
 
 @njit(cache=True)
-def _clip_convex(buf, src, m, kx, ky, ox, oy, mask):
-    """Clip by the convex ring ``(kx + ox, ky + oy)``: first by its bounding box, then by the
-    ring's edges that some vertex of the box-clipped polygon violates (a half-plane that holds
-    every vertex holds the polygon and every point clipping creates, which lie on its edges)."""
-    ne = kx.shape[0] - 1
+def _ring_box(kx, ky, ox, oy):
+    """Bounding box (x_lo, y_lo, x_hi, y_hi) of the closed ring ``(kx + ox, ky + oy)``."""
     x_lo = np.inf
     x_hi = -np.inf
     y_lo = np.inf
     y_hi = -np.inf
-    for e in range(ne):
+    for e in range(kx.shape[0] - 1):
         x_lo = min(x_lo, kx[e])
         x_hi = max(x_hi, kx[e])
         y_lo = min(y_lo, ky[e])
         y_hi = max(y_hi, ky[e])
+    return x_lo + ox, y_lo + oy, x_hi + ox, y_hi + oy
+
+
+@njit(cache=True)
+def _clip_box(buf, src, m, x_lo, y_lo, x_hi, y_hi):
+    """Clip by an axis-parallel box (a convex polygon that contains the ring to clip by)."""
     box_x = np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
     box_y = np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
-    m, src, buf = _clip_edges(buf, src, m, box_x, box_y, ox, oy, np.ones(4, np.bool_))
-    if m == 0:
-        return m, src, buf
+    return _clip_edges(buf, src, m, box_x, box_y, 0.0, 0.0, np.ones(4, np.bool_))
+
+
+@njit(cache=True)
+def _clip_violated(buf, src, m, kx, ky, ox, oy, apothem, mask):
+    """Clip by the edges of the convex ring ``(kx + ox, ky + oy)`` (about ``(ox, oy)``, its
+    edges at distance >= ``apothem`` from there) that some vertex violates: a half-plane that
+    holds every vertex holds the polygon and every point that clipping creates (they lie on
+    its edges).  A vertex within ``apothem`` of the centre violates none."""
+    ne = kx.shape[0] - 1
+    mask[:] = False
     bx = buf[src]
     by = buf[src + 1]
-    for e in range(ne):
-        x0 = kx[e] + ox
-        y0 = ky[e] + oy
-        ex = kx[e + 1] + ox - x0
-        ey = ky[e + 1] + oy - y0
-        mask[e] = False
-        for i in range(m):
-            if ex * (by[i] - y0) - ey * (bx[i] - x0) < 0.0:
-                mask[e] = True
-                break
+    a2 = apothem * apothem * (1.0 - 1e-12)
+    for i in range(m):
+        px = bx[i] - ox
+        py = by[i] - oy
+        if px * px + py * py <= a2:
+            continue
+        for e in range(ne):
+            if not mask[e]:
+                ex = kx[e + 1] - kx[e]
+                ey = ky[e + 1] - ky[e]
+                if ex * (py - ky[e]) - ey * (px - kx[e]) < 0.0:
+                    mask[e] = True
     return _clip_edges(buf, src, m, kx, ky, ox, oy, mask)
 
 
@@ -572,17 +585,77 @@ def _clip_convex(buf, src, m, kx, ky, ox, oy, mask):
 def _area_inside(sx, sy, cx, cy, kx, ky, ox2, oy2, two, buf, mask):
     """Area of the polygon ``(sx, sy)`` inside the ring ``(kx, ky)`` at ``(cx, cy)`` and, when
     ``two``, also inside the same ring at ``(cx + ox2, cy + oy2)``; coordinates relative to
-    ``(cx, cy)`` for accuracy.  Returns ``(area, buf)``."""
+    ``(cx, cy)`` for accuracy.  The ring is convex, CCW and about the origin.  Returns
+    ``(area, buf)``."""
     m = sx.shape[0]
     if buf.shape[1] < 2 * m + 8:
         buf = np.empty((4, 4 * m + 8))
     for i in range(m):
         buf[0, i] = sx[i] - cx
         buf[1, i] = sy[i] - cy
-    m, src, buf = _clip_convex(buf, 0, m, kx, ky, 0.0, 0.0, mask)
+    x_lo, y_lo, x_hi, y_hi = _ring_box(kx, ky, 0.0, 0.0)
+    if two:  # the box around the lens: both boxes' intersection
+        u_lo, v_lo, u_hi, v_hi = _ring_box(kx, ky, ox2, oy2)
+        x_lo = max(x_lo, u_lo)
+        y_lo = max(y_lo, v_lo)
+        x_hi = min(x_hi, u_hi)
+        y_hi = min(y_hi, v_hi)
+        if x_lo >= x_hi or y_lo >= y_hi:
+            return 0.0, buf
+    m, src, buf = _clip_box(buf, 0, m, x_lo, y_lo, x_hi, y_hi)
+    if m == 0:
+        return 0.0, buf
+    apothem = np.inf  # the ring's smallest distance from the origin to an edge line
+    ne = kx.shape[0] - 1
+    for e in range(ne):
+        ex = kx[e + 1] - kx[e]
+        ey = ky[e + 1] - ky[e]
+        apothem = min(apothem, (kx[e] * ey - ky[e] * ex) / math.hypot(ex, ey))
+    m, src, buf = _clip_violated(buf, src, m, kx, ky, 0.0, 0.0, apothem, mask)
     if two and m > 0:
-        m, src, buf = _clip_convex(buf, src, m, kx, ky, ox2, oy2, mask)
+        m, src, buf = _clip_violated(buf, src, m, kx, ky, ox2, oy2, apothem, mask)
     return _ring_area(buf[src], buf[src + 1], m), buf
+
+
+@njit(cache=True)
+def _box_inside(sx, sy, x_lo, y_lo, x_hi, y_hi):
+    """The box lies inside the simple polygon ``(sx, sy)``: no edge of the polygon meets the
+    closed box (Liang-Barsky) and the box's centre is inside (crossing parity)."""
+    m = sx.shape[0]
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        x0 = sx[i]
+        y0 = sy[i]
+        ddx = sx[j] - x0
+        ddy = sy[j] - y0
+        t0 = 0.0
+        t1 = 1.0
+        meets = True
+        for p, q in ((-ddx, x0 - x_lo), (ddx, x_hi - x0), (-ddy, y0 - y_lo), (ddy, y_hi - y0)):
+            if p == 0.0:
+                if q < 0.0:
+                    meets = False
+                    break
+            else:
+                t = q / p
+                if p < 0.0:
+                    t0 = max(t0, t)
+                else:
+                    t1 = min(t1, t)
+                if t0 > t1:
+                    meets = False
+                    break
+        if meets:
+            return False
+    cx = 0.5 * (x_lo + x_hi)
+    cy = 0.5 * (y_lo + y_hi)
+    inside = False
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        if (sy[i] > cy) != (sy[j] > cy):
+            if cx < sx[i] + (cy - sy[i]) * (sx[j] - sx[i]) / (sy[j] - sy[i]):
+                inside = not inside
+    return inside
 
 
 @njit(cache=True)
@@ -600,9 +673,25 @@ def patch_solid_areas(centers, kx, ky, dx, dy, olx, oly, pi, pj, out):
     ne = kx.shape[0] - 1
     mask = np.empty(ne, np.bool_)
     buf = np.empty((4, 4 * max(dx.shape[0], olx.shape[0]) + 8))
+    a_patch = _ring_area(kx, ky, ne)
+    k_lo = np.inf
+    k_hi = -np.inf
+    l_lo = np.inf
+    l_hi = -np.inf
+    for e in range(ne):
+        k_lo = min(k_lo, kx[e])
+        k_hi = max(k_hi, kx[e])
+        l_lo = min(l_lo, ky[e])
+        l_hi = max(l_hi, ky[e])
+    inside = np.empty(n, np.bool_)  # the patch's bounding box lies inside the outline
     for k in range(n):
-        a_out, buf = _area_inside(olx, oly, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
-                                  False, buf, mask)
+        inside[k] = _box_inside(olx, oly, centers[k, 0] + k_lo, centers[k, 1] + l_lo,
+                                centers[k, 0] + k_hi, centers[k, 1] + l_hi)
+        if inside[k]:
+            a_out = a_patch
+        else:
+            a_out, buf = _area_inside(olx, oly, centers[k, 0], centers[k, 1], kx, ky, 0.0,
+                                      0.0, False, buf, mask)
         a_def, buf = _area_inside(dx, dy, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
                                   False, buf, mask)
         out[k] = a_out - a_def
@@ -611,14 +700,18 @@ def patch_solid_areas(centers, kx, ky, dx, dy, olx, oly, pi, pj, out):
         j = pj[q]
         ox = centers[j, 0] - centers[i, 0]
         oy = centers[j, 1] - centers[i, 1]
-        a_out, buf = _area_inside(olx, oly, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
-                                  True, buf, mask)
+        if inside[i] or inside[j]:  # the lens lies inside the outline: its whole area
+            a_out, buf = _area_inside(kx[:ne] + ox, ky[:ne] + oy, 0.0, 0.0, kx, ky, 0.0, 0.0,
+                                      False, buf, mask)
+        else:
+            a_out, buf = _area_inside(olx, oly, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
+                                      True, buf, mask)
         a_def, buf = _area_inside(dx, dy, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
                                   True, buf, mask)
         lens = a_out - a_def
         out[i] -= lens
         out[j] -= lens
-    return _ring_area(kx, ky, ne)
+    return a_patch
 
 
 @njit(cache=True)
