@@ -394,3 +394,38 @@ def test_compiled_patch_areas_equal_the_shapely_overlays(seed, size, n, k, edge)
     np.testing.assert_allclose(out, want, rtol=0, atol=1e-16)
     np.testing.assert_allclose(_defect_areas(centers, d, R, phase),
                                shapely.area(shapely.intersection(polys, d)), rtol=0, atol=1e-16)
+
+
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1), sizes=st.lists(st.integers(1, 120), min_size=1, max_size=5),
+       shape=st.sampled_from(["cloud", "ring", "line", "duplicates"]))
+def test_min_enclosing_circles_equal_the_shapely_reference(seed, sizes, shape):
+    """The refinement's compiled one-centre step against GEOS's minimum bounding circle:
+    the same centre (to 1e-12 m) and every point inside, per cluster."""
+    from linesim.optimize import _placement_kernels as kern
+
+    rng = np.random.default_rng(seed)
+    clusters = []
+    for n in sizes:
+        if shape == "cloud":
+            p = rng.normal(size=(n, 2)) * 0.01
+        elif shape == "ring":  # many points on the circle: the degenerate case
+            a = rng.uniform(0, 2 * math.pi, n)
+            p = np.c_[np.cos(a), np.sin(a)] * 0.015
+        elif shape == "line":
+            p = np.outer(rng.uniform(0, 0.03, n), rng.normal(size=2))
+        else:
+            p = np.repeat(rng.normal(size=(max(1, n // 10), 2)) * 0.01, 10, axis=0)[:n]
+        clusters.append(p + rng.uniform(0, 2, 2))
+    pts = np.vstack(clusters)
+    starts = np.cumsum([0] + [len(c) for c in clusters])
+    out = np.empty((len(clusters), 2))
+    kern.min_enclosing_circles(pts[:, 0].copy(), pts[:, 1].copy(), starts, out)
+    for c, got in zip(clusters, out):
+        mp = shapely.multipoints(c)
+        if shapely.minimum_bounding_radius(mp) == 0:  # one point (GEOS gives an empty circle)
+            want = c[0]
+        else:
+            want = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(mp)))[0]
+        assert np.hypot(*(got - want)) <= 1e-12
+        assert np.hypot(*(c - got).T).max() <= shapely.minimum_bounding_radius(mp) * (1 + 1e-9) + 1e-15

@@ -725,3 +725,87 @@ def patch_defect_areas(centers, kx, ky, dx, dy, out):
         out[k], buf = _area_inside(dx, dy, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
                                    False, buf, mask)
     return OK
+
+
+# ----------------------------------------------------------------------------------------
+# Minimum enclosing circles of point clusters (the refinement's one-centre step)
+
+
+@njit(cache=True)
+def _circle2(ax, ay, bx, by):
+    cx = 0.5 * (ax + bx)
+    cy = 0.5 * (ay + by)
+    return cx, cy, (ax - cx) ** 2 + (ay - cy) ** 2
+
+
+@njit(cache=True)
+def _circle3(ax, ay, bx, by, qx, qy):
+    """Circle through three points (the circumcircle; for (nearly) collinear points the
+    circle on the farthest pair)."""
+    bxr = bx - ax
+    byr = by - ay
+    qxr = qx - ax
+    qyr = qy - ay
+    d = 2.0 * (bxr * qyr - byr * qxr)
+    b2 = bxr * bxr + byr * byr
+    q2 = qxr * qxr + qyr * qyr
+    if abs(d) <= 1e-14 * (b2 + q2):
+        best = _circle2(ax, ay, bx, by)
+        for cand in (_circle2(ax, ay, qx, qy), _circle2(bx, by, qx, qy)):
+            if cand[2] > best[2]:
+                best = cand
+        return best
+    ux = (qyr * b2 - byr * q2) / d
+    uy = (bxr * q2 - qxr * b2) / d
+    return ax + ux, ay + uy, ux * ux + uy * uy
+
+
+@njit(cache=True)
+def _outside(x, y, cx, cy, r2):
+    return (x - cx) ** 2 + (y - cy) ** 2 > r2 * (1.0 + 1e-12) + 1e-30
+
+
+@njit(cache=True)
+def min_enclosing_circles(px, py, starts, out):
+    """Centre of the minimum enclosing circle of each cluster of points.
+
+    Cluster ``q`` is the points ``starts[q]:starts[q + 1]`` of ``(px, py)``.  The incremental
+    algorithm of Welzl (1991) in its iterative form, the points taken in a fixed scrambled
+    order (so the expected work is linear and the result deterministic).  Writes the centres
+    into ``out`` (k, 2) and returns OK.
+    """
+    nmax = 0
+    for q in range(starts.shape[0] - 1):
+        nmax = max(nmax, starts[q + 1] - starts[q])
+    xs = np.empty(nmax)
+    ys = np.empty(nmax)
+    for q in range(starts.shape[0] - 1):
+        n = starts[q + 1] - starts[q]
+        for i in range(n):
+            xs[i] = px[starts[q] + i]
+            ys[i] = py[starts[q] + i]
+        state = np.uint64(88172645463325252)
+        for i in range(n - 1, 0, -1):  # Fisher-Yates with xorshift64
+            state ^= state << np.uint64(13)
+            state ^= state >> np.uint64(7)
+            state ^= state << np.uint64(17)
+            j = int(state % np.uint64(i + 1))
+            xs[i], xs[j] = xs[j], xs[i]
+            ys[i], ys[j] = ys[j], ys[i]
+        cx = xs[0]
+        cy = ys[0]
+        r2 = 0.0
+        for i in range(1, n):
+            if not _outside(xs[i], ys[i], cx, cy, r2):
+                continue
+            cx, cy, r2 = xs[i], ys[i], 0.0
+            for j in range(i):
+                if not _outside(xs[j], ys[j], cx, cy, r2):
+                    continue
+                cx, cy, r2 = _circle2(xs[i], ys[i], xs[j], ys[j])
+                for k in range(j):
+                    if _outside(xs[k], ys[k], cx, cy, r2):
+                        cx, cy, r2 = _circle3(xs[i], ys[i], xs[j], ys[j], xs[k], ys[k])
+        out[q, 0] = cx
+        out[q, 1] = cy
+    return OK

@@ -674,7 +674,7 @@ def _refine(
         if np.bincount(a, minlength=k).min() == 0:  # a centre lost all its points
             return None
         # Only the clusters whose points changed need a new minimum enclosing circle: the
-        # others are the same point sets in the same order, so GEOS gives the same centre.
+        # others are the same point sets in the same order, so they keep their centre.
         if prev_a is None:
             todo = np.arange(k)
         else:
@@ -687,10 +687,12 @@ def _refine(
             sel = changed[a] if prev_a is not None else np.ones(len(a), dtype=bool)
             lab = np.searchsorted(todo, a[sel])
             o = np.argsort(lab, kind="stable")
-            mps = shapely.multipoints(points[sel][o], indices=lab[o])
-            one[todo] = shapely.get_coordinates(
-                shapely.centroid(shapely.minimum_bounding_circle(mps))
-            )
+            pts = points[sel][o]
+            starts = np.searchsorted(lab[o], np.arange(len(todo) + 1))
+            centres = np.empty((len(todo), 2))
+            _k.min_enclosing_circles(np.ascontiguousarray(pts[:, 0]),
+                                     np.ascontiguousarray(pts[:, 1]), starts, centres)
+            one[todo] = centres
         prev_a = a
         new = _push_apart(one, dmin)
         if np.abs(new - c).max() < 1e-6:
