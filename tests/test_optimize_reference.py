@@ -15,7 +15,9 @@ version on ``PYTHONPATH``; they are not produced by the code under test):
 
 Discrete results (acceptance, reasons, move kinds and order, which defect and patch, patch
 counts, poses, flags) must be equal; lengths, durations and solid-wood fractions equal within
-``TOL`` (1e-9 m, s or area fraction: six orders below the 1 mm positioning accuracy).  Exact
+``TOL`` (1e-9 m, s or area fraction: six orders below the 1 mm positioning accuracy).  One
+exception: a program may visit the same patches in another order if every zone takes the
+same total time (an exact tie in the move durations broken the other way).  Exact
 digests would tie the test to one GEOS build and forbid any exact computation that rounds
 differently (a clipping area in compiled code instead of a GEOS overlay, say); the decisions
 are what the plant sees.
@@ -98,6 +100,27 @@ def differences(got, want, path: str = "") -> list[str]:
     return [] if got == want else [f"{path}: {got!r} != {want!r}"]
 
 
+def program_differences(got: dict, want: dict) -> list[str]:
+    """:func:`differences`, except that a program that visits the same patches (same
+    targets) in another order is accepted when every zone takes the same total time: the
+    planner broke an exact tie in the move durations (time-optimal moves whose slower axis
+    is the same, 3.5) the other way, on coordinates that differ in the last bits."""
+    diff = differences(got, want)
+    if not diff or got["accepted"] != want["accepted"] or got["reason"] != want["reason"]:
+        return diff
+    def by_patch(p):
+        return sorted((m[:4] for m in p["moves"]), key=repr), sorted(
+            (m for m in p["moves"]), key=lambda m: repr(m[:4]))
+    (gk, gm), (wk, wm) = by_patch(got), by_patch(want)
+    if gk != wk or differences([m[4:8] for m in gm], [m[4:8] for m in wm]):
+        return diff
+    zone = {t: 0.0 for t in ("table1", "coupled", "table2")}
+    for sign, p in ((1.0, got), (-1.0, want)):
+        for m in p["moves"]:
+            zone[m[1]] += sign * m[8]
+    return diff if any(abs(v) > TOL for v in zone.values()) else []
+
+
 def compute() -> dict:
     out: dict[str, dict] = {"programs": {}, "placements": {}}
     for p in generate_panels(PROGRAM_PANELS, np.random.default_rng(PROGRAM_SEED)):
@@ -128,6 +151,20 @@ def test_differences_sees_what_matters():
     assert differences({"a": [1.0, "x", True], "n": 4}, want)
 
 
+def test_program_differences_accepts_only_an_equally_fast_reordering():
+    mv = lambda d, k, x, t: ["patch", "coupled", d, k, x, 0.1, x, 0.4, t]  # noqa: E731
+    want = {"accepted": True, "reason": None,
+            "moves": [mv("a", 0, 0.1, 0.2), mv("a", 1, 0.2, 0.3), mv("b", 0, 0.5, 0.4)]}
+    swapped = {**want, "moves": [want["moves"][1], want["moves"][0], want["moves"][2]]}
+    assert program_differences(swapped, want) == []
+    slower = {**want, "moves": [mv("a", 1, 0.2, 0.2), mv("a", 0, 0.1, 0.3 + 1e-6),
+                                want["moves"][2]]}
+    assert program_differences(slower, want)
+    moved = {**want, "moves": [mv("a", 1, 0.2 + 1e-6, 0.3), mv("a", 0, 0.1, 0.2),
+                               want["moves"][2]]}
+    assert program_differences(moved, want)
+
+
 def test_programs_match_the_reference(reference):
     panels = generate_panels(PROGRAM_PANELS, np.random.default_rng(PROGRAM_SEED))[:N]
     assert len(reference["programs"]) == 2 * PROGRAM_PANELS
@@ -135,7 +172,8 @@ def test_programs_match_the_reference(reference):
     for p in panels:
         for s in ("top", "bottom"):
             key = f"{p.id}/{s}"
-            diff = differences(program_record(build_program(p, s)), reference["programs"][key])
+            diff = program_differences(program_record(build_program(p, s)),
+                                       reference["programs"][key])
             if diff:
                 bad[key] = diff[:3]
     assert not bad, f"programs differ from the reference on {len(bad)} sides: {bad}"

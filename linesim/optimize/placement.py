@@ -777,15 +777,15 @@ def place_patches(
     wood = _WoodArea(defect, outline)
 
     if cfg.method == "reduce":
-        # 3.1: ~85 % of the defects fit one patch.  Exact test: minimum enclosing circle.
-        if shapely.minimum_bounding_radius(defect) <= r:
-            centre = np.array(shapely.minimum_bounding_circle(defect).centroid.coords)
-            # Exact: a polygon lies in a disk iff all its vertices do.
-            inside = bool((np.hypot(*(_ring(defect) - centre[0]).T) <= r).all())
-            ok, solid = False, None
-            if inside:
-                ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
-            if ok and inside:
+        # 3.1: ~85 % of the defects fit one patch.  Exact test: the minimum enclosing circle
+        # of the vertices (compiled Welzl; the same centre as GEOS's to ~1e-15 m).
+        ring = _ring(defect)
+        centre = np.empty((1, 2))
+        _k.min_enclosing_circles(*_xy(ring), np.array([0, len(ring)]), centre)
+        # Exact: a polygon lies in a disk iff all its vertices do.
+        if (np.hypot(*(ring - centre[0]).T) <= r).all():
+            ok, _, solid = check_constraints(centre, defect, outline, cfg, wood=wood)
+            if ok:
                 return Placement(
                     centers=centre, count=1, pose=(0.0, 0.0, 0.0), evaluated=0,
                     covered=True, feasible=True, reason=None, stopped_early=False,
