@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from dataclasses import dataclass
@@ -56,6 +57,17 @@ def _order_cost(xy, order, cost, limits, y_free) -> float:
     return float(pair_costs(xy[order[:-1]], xy[order[1:]], cost, limits, y_free=free).sum())
 
 
+@functools.lru_cache(maxsize=None)
+def _open_paths(m: int) -> NDArray[np.int64]:
+    """Every path 0 -> (a permutation of 1..m-2) -> m-1, one per row (read-only)."""
+    perms = np.array(list(itertools.permutations(range(1, m - 1))), dtype=np.int64)
+    full = np.hstack(
+        [np.zeros((len(perms), 1), np.int64), perms, np.full((len(perms), 1), m - 1, np.int64)]
+    )
+    full.flags.writeable = False
+    return full
+
+
 def _best_open_path(C: NDArray, rng: np.random.Generator) -> NDArray[np.int64]:
     """Best order of nodes 1..m-2 between fixed nodes 0 and m-1 of the small matrix ``C``."""
     m = C.shape[0]
@@ -63,12 +75,9 @@ def _best_open_path(C: NDArray, rng: np.random.Generator) -> NDArray[np.int64]:
     if inner.size <= 1:
         return np.arange(m)
     if inner.size <= EXACT_CLUSTER_SIZE:
-        perms = np.array(list(itertools.permutations(inner)), dtype=np.int64)
-        full = np.hstack(
-            [np.zeros((len(perms), 1), np.int64), perms, np.full((len(perms), 1), m - 1, np.int64)]
-        )
+        full = _open_paths(m)
         costs = C[full[:, :-1], full[:, 1:]].sum(axis=1)
-        return full[int(np.argmin(costs))]
+        return full[int(np.argmin(costs))].copy()
     p = K.nearest_neighbour(C, 0, m - 1)
     state = np.array([rng.integers(0, 2**63, dtype=np.uint64)], dtype=np.uint64)
     K.local_search(C, p, 4 * m, state, np.inf)
