@@ -476,7 +476,12 @@ def _best_lattice(
     """
     flat = s.counts.reshape(-1)
     valid = np.flatnonzero(flat >= 0)
-    order = valid[np.argsort(flat[valid], kind="stable")]
+    # stable: ties in grid order.  The counts are small, so sort them as int16 (numpy's
+    # stable sort is then a radix sort; the same order as on int64, faster)
+    keys = flat[valid]
+    if len(keys) and keys.max() < 2**15:
+        keys = keys.astype(np.int16)
+    order = valid[np.argsort(keys, kind="stable")]
     shape = s.counts.shape
     first = tuple(int(a) for a in np.unravel_index(order[0], shape))
     best: _Best | None = None
