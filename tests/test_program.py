@@ -155,6 +155,15 @@ def test_json_round_trip():
         assert Program.from_json(s) == prog
     rej = build(random_panel(rng, length=0.6))
     assert Program.from_json(rej.to_json()) == rej
+    # to_dict is built by hand: the same plain data, in the same order, as dataclasses.asdict
+    import dataclasses
+    for p in (prog, rej, dataclasses.replace(prog, meta={"a": [1, {"b": 2}]})):
+        want = dataclasses.asdict(p)
+        want["moves"] = [dataclasses.asdict(m) for m in p.moves]
+        got = p.to_dict()
+        assert got == want and list(got) == list(want)
+        assert [list(m) for m in got["moves"]] == [list(m) for m in want["moves"]]
+        assert got["meta"] is not p.meta
     with pytest.raises(ValueError, match="program format must be 1, got 7"):
         Program.from_dict({**prog.to_dict(), "format": 7})
 

@@ -33,10 +33,11 @@ plant's business, not part of this program.
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -137,9 +138,20 @@ class Program:
         return sum(m.kind == "patch" for m in self.moves)
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["moves"] = [asdict(m) for m in self.moves]
-        return d
+        """The fields as plain data, in field order (what ``dataclasses.asdict`` gives, with
+        the moves as a list; built by hand, since ``asdict`` costs more than the JSON)."""
+        return {
+            "panel_id": self.panel_id, "side": self.side, "length": self.length,
+            "width": self.width, "accepted": self.accepted, "reason": self.reason,
+            "moves": [
+                {"kind": m.kind, "tables": m.tables, "target": tuple(m.target),
+                 "panel_xy": tuple(m.panel_xy), "duration": m.duration,
+                 "defect_id": m.defect_id, "patch": m.patch}
+                for m in self.moves
+            ],
+            "method": self.method, "planning_time": self.planning_time, "format": self.format,
+            "meta": copy.deepcopy(self.meta),
+        }
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Program:
