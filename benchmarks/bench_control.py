@@ -66,7 +66,8 @@ def bench_modes(n: int, seed: int) -> None:
     params = ControlParams()
     simulate_positioning("coupled", (1.0, 0.1), (1.2, 0.2))  # compile
     print(f"{'mode':8s} {'kernel steps/s':>15s} {'entry steps/s':>14s} {'mean/action':>12s} "
-          f"{'p99/action':>11s} {'worst/action':>13s} {'mean steps':>11s} {'kinematic/action':>17s}")
+          f"{'p99/action':>11s} {'worst/action':>13s} {'mean steps':>11s} "
+          f"{'kinematic/action':>17s}")
     for mode in ("table1", "table2", "coupled"):
         rng = np.random.default_rng(seed)
         moves = _moves(rng, mode, n)

@@ -60,7 +60,8 @@ def thesis_loop(defect: Polygon, cfg: PlacementConfig, n_rot: int = 1) -> tuple[
     i, j = np.meshgrid(np.arange(-5, 6), np.arange(-5, 6))  # nHL = 11 * 11
     cx = 1.5 * R * i.ravel()
     cy = math.sqrt(3) * R * (j.ravel() + i.ravel() / 2)
-    hexes = [Polygon(np.c_[x + R * np.cos(a), y + R * np.sin(a)]) for x, y in zip(cx, cy)]
+    hexes = [Polygon(np.c_[x + R * np.cos(a), y + R * np.sin(a)])
+             for x, y in zip(cx, cy, strict=True)]
     centres = np.c_[cx, cy]
     cover = np.ones(len(hexes), bool)
     _, n_y, n_x = cfg.grid_shape
@@ -70,10 +71,10 @@ def thesis_loop(defect: Polygon, cfg: PlacementConfig, n_rot: int = 1) -> tuple[
         phi = ip * cfg.step_phi
         c, s = math.cos(phi), math.sin(phi)
         rot = ring @ np.array([[c, s], [-s, c]])
-        for l in range(n_y):
-            xs = range(n_x) if l % 2 == 0 else range(n_x - 1, -1, -1)  # smooth moveList
+        for iy in range(n_y):
+            xs = range(n_x) if iy % 2 == 0 else range(n_x - 1, -1, -1)  # smooth moveList
             for k in xs:
-                dm = Polygon(rot + [k * cfg.step_x, l * cfg.step_y])
+                dm = Polygon(rot + [k * cfg.step_x, iy * cfg.step_y])
                 covered = False
                 for h in range(len(hexes)):
                     if cover[h]:

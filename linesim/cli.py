@@ -14,7 +14,6 @@ from pathlib import Path
 from linesim import __version__
 
 
-
 def _cmd_run(args: argparse.Namespace) -> int:
     from linesim.api import run
     from linesim.config import ConfigError

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from robot_helpers import Result, kinematic_positioner
 
 import linesim
 from linesim.api import resolve_layout
@@ -21,7 +22,6 @@ from linesim.control import simulate_positioning
 from linesim.plant.faults import draw_duration, fault_rng
 from linesim.plant.jobs import job_from_patches
 from linesim.plant.robot import simulate_robot
-from robot_helpers import Result, kinematic_positioner
 
 HOURS = 0.4
 WARMUP = 0.05

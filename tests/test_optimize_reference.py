@@ -92,7 +92,8 @@ def differences(got, want, path: str = "") -> list[str]:
     if isinstance(want, list) and isinstance(got, list):
         if len(got) != len(want):
             return [f"{path}: length {len(got)} != {len(want)}"]
-        return [e for i, (g, w) in enumerate(zip(got, want)) for e in differences(g, w, f"{path}[{i}]")]
+        return [e for i, (g, w) in enumerate(zip(got, want, strict=True))
+                for e in differences(g, w, f"{path}[{i}]")]
     if isinstance(want, dict) and isinstance(got, dict):
         if got.keys() != want.keys():
             return [f"{path}: keys {sorted(got)} != {sorted(want)}"]

@@ -67,10 +67,10 @@ def test_kernel_count_equals_shapely_reference():
         counts = lattice_counts(d, cfg)
         assert counts.shape == (12, 26, 30) and (counts > 0).all()
         for _ in range(8):
-            i, l, k = rng.integers(12), rng.integers(26), rng.integers(30)
-            pose = (k * 1e-3, l * 1e-3, i * math.pi / 36)
-            assert counts[i, l, k] == brute_count(d, pose)
-            assert len(lattice_centers(d, pose, cfg)) == counts[i, l, k]
+            i, iy, k = rng.integers(12), rng.integers(26), rng.integers(30)
+            pose = (k * 1e-3, iy * 1e-3, i * math.pi / 36)
+            assert counts[i, iy, k] == brute_count(d, pose)
+            assert len(lattice_centers(d, pose, cfg)) == counts[i, iy, k]
 
 
 def test_exhaustive_search_finds_the_brute_force_minimum_on_a_coarse_grid():
@@ -82,8 +82,8 @@ def test_exhaustive_search_finds_the_brute_force_minimum_on_a_coarse_grid():
     for _ in range(max(2, CASES // 2)):
         d = defect(rng, rng.uniform(1.2, 2.5))
         ref = min(
-            brute_count(d, (k * cfg.step_x, l * cfg.step_y, i * cfg.step_phi))
-            for i in range(3) for l in range(4) for k in range(5)
+            brute_count(d, (k * cfg.step_x, iy * cfg.step_y, i * cfg.step_phi))
+            for i in range(3) for iy in range(4) for k in range(5)
         )
         p = place_patches(d, OUTLINE, method="hex", config=cfg)
         assert p.count == ref and p.evaluated == 60 and p.feasible and p.covered
@@ -421,11 +421,12 @@ def test_min_enclosing_circles_equal_the_shapely_reference(seed, sizes, shape):
     starts = np.cumsum([0] + [len(c) for c in clusters])
     out = np.empty((len(clusters), 2))
     kern.min_enclosing_circles(pts[:, 0].copy(), pts[:, 1].copy(), starts, out)
-    for c, got in zip(clusters, out):
+    for c, got in zip(clusters, out, strict=True):
         mp = shapely.multipoints(c)
         if shapely.minimum_bounding_radius(mp) == 0:  # one point (GEOS gives an empty circle)
             want = c[0]
         else:
             want = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(mp)))[0]
         assert np.hypot(*(got - want)) <= 1e-12
-        assert np.hypot(*(c - got).T).max() <= shapely.minimum_bounding_radius(mp) * (1 + 1e-9) + 1e-15
+        r_geos = shapely.minimum_bounding_radius(mp)
+        assert np.hypot(*(c - got).T).max() <= r_geos * (1 + 1e-9) + 1e-15

@@ -74,7 +74,7 @@ def test_fig53_five_kinds_of_stops(fig53):
 def test_fig53_camera_intervals_overlap(fig53):
     _, _, frames = fig53
     cams = frames["cameras"]
-    for panel in ("panel1", "panel2", "panel3"):
+    for panel in ("panel1", "panel2", "panel3"):  # noqa: B007 (used in the queries)
         c1 = cams.query("panel == @panel and camera == 'camera1'")
         c2 = cams.query("panel == @panel and camera == 'camera2'")
         assert len(c1) >= 1 and len(c2) >= 1
@@ -221,7 +221,8 @@ def test_zones():
 
 
 def test_patch_order_leaving_a_zone_is_rejected():
-    with pytest.raises(ValueError, match=r"patch 1 at x=0.100 m belongs to zone .table1., after a patch of zone .coupled."):
+    with pytest.raises(ValueError, match=r"patch 1 at x=0.100 m belongs to zone .table1., "
+                                         r"after a patch of zone .coupled."):
         job_from_patches("a", 2.0, 0.515, 10.0, [(1.0, 0.2), (0.1, 0.2)])
 
 

@@ -9,6 +9,7 @@ nothing else from linesim, so every layer may read its defaults from here.
 from linesim.config.control import ControlParams
 from linesim.config.loader import ConfigError, load_model, parse_model
 from linesim.config.motion import AxisLimits, GeneratorComparison, RobotLimits, SevenPhaseExample
+from linesim.config.panels import PanelGeneratorConfig
 from linesim.config.path import (
     AntColonyConfig,
     LocalSearchConfig,
@@ -16,7 +17,6 @@ from linesim.config.path import (
     ProgramConfig,
     RecedingHorizonConfig,
 )
-from linesim.config.panels import PanelGeneratorConfig
 from linesim.config.placement import PlacementConfig
 from linesim.config.robot import RobotConfig
 from linesim.config.scenario import RobotScenario, ScenarioPanel

@@ -20,7 +20,6 @@ from linesim.config.panels import PanelGeneratorConfig
 from linesim.config.path import ProgramConfig
 from linesim.config.robot import Fidelity, RobotConfig
 
-
 # --- faults and bad days (issue #8) ---------------------------------------------------
 # The thesis gives no failure data for the plant; every default below is an assumption,
 # and every fault is off unless a layout switches it on.

@@ -119,8 +119,8 @@ def fig3_3(out: Path) -> list[Path]:
     d, outline, best, counts = _defect_with(6, seed=33, spread=4)
     cfg = PlacementConfig()
     r = cfg.radius
-    i, l, k = np.unravel_index(int(np.argmax(counts)), counts.shape)
-    worst_pose = (k * cfg.step_x, l * cfg.step_y, i * cfg.step_phi)
+    i, iy, k = np.unravel_index(int(np.argmax(counts)), counts.shape)
+    worst_pose = (k * cfg.step_x, iy * cfg.step_y, i * cfg.step_phi)
     worst = lattice_centers(d, worst_pose, cfg)
     fig, axs = plt.subplots(1, 2, figsize=(10, 5))
     _draw(axs[0], d, worst, r, -worst_pose[2],

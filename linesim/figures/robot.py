@@ -67,12 +67,14 @@ def plot_fig5_3(scenario: RobotScenario, run: RobotRun, frames: dict[str, pd.Dat
         ax.plot(t, x - p.length, color=c, lw=1.2, ls="-.", label=f"$x_{{p,{j + 1}}} - L_{j + 1}$")
         for row in cams[cams["panel"] == p.id].itertuples():
             lo, hi = (cfg.camera1_fov if row.camera == "camera1" else cfg.camera2_fov)
-            for tt, lab in ((row.start, "s"), (row.end, "e")):
+            for tt in (row.start, row.end):
                 ax.vlines(tt, lo, hi, color=c, lw=1.4)
             ax.text(row.start, hi + 0.03, f"c{row.camera[-1]}", color=c, fontsize=7)
     # numbered stops 1-4 (feed-in, enter coupled, leave coupled, move-out), as in 5.2.2
-    marks = {("table1", int(Table1State.FEED_IN)): "1", ("table2", int(Table2State.COUPLED_ENTER)): "2",
-             ("table2", int(Table2State.COUPLED_EXIT)): "3", ("table2", int(Table2State.MOVE_OUT)): "4"}
+    marks = {("table1", int(Table1State.FEED_IN)): "1",
+             ("table2", int(Table2State.COUPLED_ENTER)): "2",
+             ("table2", int(Table2State.COUPLED_EXIT)): "3",
+             ("table2", int(Table2State.MOVE_OUT)): "4"}
     st = frames["states"]
     for row in st.itertuples():
         key = (row.component.split(".")[-1], int(row.state))
@@ -120,7 +122,7 @@ def plot_fig5_4(scenario: RobotScenario, run: RobotRun, frames: dict[str, pd.Dat
         ax.step(tt, vv, where="post", label=lab)
     ax.set_yticks(range(-7, 5))
     ax.set_ylabel("state\n(Table 5.1)")
-    for name, scale, sign, ax_i in (("elv", 0.9, 1, 1), ("clp", 0.7, 1, 2)):
+    for name, scale, ax_i in (("elv", 0.9, 1), ("clp", 0.7, 2)):
         for tab, s in (("table1", 1), ("table2", -1)):
             tt, vv = step_of(sig, f"robot.{tab}.{name}")
             axes[ax_i].step(tt, s * scale * vv, where="post",

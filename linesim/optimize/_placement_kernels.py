@@ -213,8 +213,8 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
     hi = np.empty(2 * n + 2)
     mlo = np.empty(2 * n + 2)
     mhi = np.empty(2 * n + 2)
-    for l in range(n_y):
-        dy = l * step_y
+    for iy in range(n_y):
+        dy = iy * step_y
         # rows k with ymin < k row - dy < ymax
         k0 = int(math.floor((ymin + dy) / row))
         k1 = int(math.ceil((ymax + dy) / row))
@@ -240,7 +240,7 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
                     if k_hi > n_x - 1:
                         k_hi = n_x - 1
                     for k in range(k_lo, k_hi + 1):
-                        counts[l, k] += 1
+                        counts[iy, k] += 1
     return OK
 
 
@@ -387,10 +387,10 @@ def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bound
     skipped whatever the other bounds are: rounding is monotone, so the minimum fails too).
     """
     i = f // (n_y * n_x)
-    l = (f // n_x) % n_y
+    iy = (f // n_x) % n_y
     k = f % n_x
     dx = k * step_x
-    dy = l * step_y
+    dy = iy * step_y
     vx = rx[i]
     vy = ry[i]
     out = centers[: cnt + 4]

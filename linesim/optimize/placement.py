@@ -404,10 +404,10 @@ def lattice_counts(
 
 def _pose_centers(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -> np.ndarray:
     """Panel-coordinate centres of the hexagons of pose ``idx`` = (i_phi, i_y, i_x)."""
-    i, l, k = idx
+    i, iy, k = idx
     v = s.rings[i]
-    dx, dy, phi = k * cfg.step_x, l * cfg.step_y, i * cfg.step_phi
-    out = np.empty((max(int(s.counts[i, l, k]), 1) + 4, 2))
+    dx, dy, phi = k * cfg.step_x, iy * cfg.step_y, i * cfg.step_phi
+    out = np.empty((max(int(s.counts[i, iy, k]), 1) + 4, 2))
     n = _k.active_centers(
         np.ascontiguousarray(v[:, 0]), np.ascontiguousarray(v[:, 1]), cfg.radius, dx, dy, out
     )
@@ -420,10 +420,10 @@ def _pose_centers(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -
 
 def _solid_bound(s: _Search, cfg: PlacementConfig, idx: tuple[int, int, int]) -> np.ndarray:
     """Cheap upper bounds of the solid-wood fractions at pose ``idx`` (lattice frame)."""
-    i, l, k = idx
+    i, iy, k = idx
     v = s.rings[i]
-    dx, dy = k * cfg.step_x, l * cfg.step_y
-    out = np.empty((int(s.counts[i, l, k]) + 4, 2))
+    dx, dy = k * cfg.step_x, iy * cfg.step_y
+    out = np.empty((int(s.counts[i, iy, k]) + 4, 2))
     vx = np.ascontiguousarray(v[:, 0])
     vy = np.ascontiguousarray(v[:, 1])
     n = _k.active_centers(vx, vy, cfg.radius, dx, dy, out)

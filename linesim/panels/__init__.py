@@ -1,13 +1,5 @@
 """Panels and defects: data model, synthetic generator, GeoJSON / JSON Lines I/O (2.1, 2.4)."""
 
-from linesim.panels.model import (
-    SIDES,
-    Defect,
-    DefectKind,
-    Panel,
-    SideName,
-    rectangle_outline,
-)
 from linesim.panels.generate import PanelGenerator, PanelStream, generate_panels  # noqa: E402
 from linesim.panels.io import (  # noqa: E402
     PanelDataError,
@@ -18,6 +10,14 @@ from linesim.panels.io import (  # noqa: E402
     side_to_geojson,
     write_geojson,
     write_jsonl,
+)
+from linesim.panels.model import (
+    SIDES,
+    Defect,
+    DefectKind,
+    Panel,
+    SideName,
+    rectangle_outline,
 )
 
 __all__ = ["SIDES", "Defect", "DefectKind", "Panel", "SideName", "rectangle_outline"]

@@ -11,9 +11,8 @@ duplicate detection (3.1.4).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import shapely

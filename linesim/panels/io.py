@@ -184,7 +184,8 @@ def _ring_array(coords: Any, what: str) -> np.ndarray:
     try:
         xy = np.asarray(coords, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise PanelDataError(f"{what} coordinates must be [x, y] pairs of numbers ({exc})")
+        raise PanelDataError(
+            f"{what} coordinates must be [x, y] pairs of numbers ({exc})") from exc
     if xy.ndim != 2 or xy.shape[1] != 2:
         raise PanelDataError(
             f"{what} coordinates must be a list of [x, y] pairs, got shape {xy.shape}"

@@ -55,7 +55,8 @@ class KnowledgeRepository:
         if c.compute == "measured":
             return computed.wall_time
         n_patches = computed.program.n_patches
-        return c.base_time + c.per_defect_time * len(panel.side(side)) + c.per_patch_time * n_patches
+        return (c.base_time + c.per_defect_time * len(panel.side(side))
+                + c.per_patch_time * n_patches)
 
     def create(self, panel: Panel, programs: dict[str, Program],
                computed: dict[tuple[str, str], ComputedProgram], now: float) -> None:
@@ -68,7 +69,8 @@ class KnowledgeRepository:
             t += self.compute_time(panel, side, comp)
             self._ready[(panel.id, side)] = t
             self.db.execute(
-                "INSERT OR REPLACE INTO programs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL, NULL)",
+                "INSERT OR REPLACE INTO programs VALUES "
+                "(?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL, NULL)",
                 (panel.id, side, int(prog.accepted), prog.reason, prog.n_patches, prog.duration,
                  t - now, t, comp.to_json()))
         if t - now > self.cfg.budget:

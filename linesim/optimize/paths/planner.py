@@ -57,7 +57,7 @@ def _order_cost(xy, order, cost, limits, y_free) -> float:
     return float(pair_costs(xy[order[:-1]], xy[order[1:]], cost, limits, y_free=free).sum())
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _open_paths(m: int) -> NDArray[np.int64]:
     """Every path 0 -> (a permutation of 1..m-2) -> m-1, one per row (read-only)."""
     perms = np.array(list(itertools.permutations(range(1, m - 1))), dtype=np.int64)
