@@ -273,3 +273,40 @@ def test_build_program_with_the_real_sanity_check_and_placement():
             for d in kept
         }
         check_program(prog, config, placements)
+
+
+_WARM_UP_CHECK = """
+import sys
+import numpy as np
+from numba.core.registry import CPUDispatcher
+from linesim.optimize import build_program
+from linesim.optimize.program import warm_up
+from linesim.panels import generate_panels
+
+def signatures():
+    return {f"{m}.{k}": len(v.signatures) for m, mod in list(sys.modules.items())
+            if m.startswith("linesim") for k, v in vars(mod).items()
+            if isinstance(v, CPUDispatcher)}
+
+panels = generate_panels(12, np.random.default_rng(8))
+warm_up()
+before = signatures()
+assert before["linesim.optimize._placement_kernels.count_rotation"] >= 1, before
+for p in panels:
+    for s in ("top", "bottom"):
+        build_program(p, s)
+new = {k: v for k, v in signatures().items() if v != before.get(k, 0)}
+assert not new, f"compiled after warm_up: {new}"
+"""
+
+
+def test_warm_up_leaves_nothing_to_compile():
+    """In a fresh interpreter (nothing compiled or loaded yet), after warm_up the stack on
+    generated panels needs no new compiled signatures: the plant's worker processes inherit
+    the compiled code from the parent instead of compiling it again."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _WARM_UP_CHECK], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]

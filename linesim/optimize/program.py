@@ -57,6 +57,7 @@ __all__ = [
     "program_from_patches",
     "program_from_placements",
     "robot_to_panel",
+    "warm_up",
     "zone_of",
 ]
 
@@ -431,3 +432,28 @@ def program_from_placements(
         start = np.array([ends[z][0][0], prev_y if ends[z][1] else ends[z][0][1]])
     meta = {"defects": len(groups), "patches": n_patches, "cost": c.path.cost}
     return _assemble(panel_id, side, L, W, ordered, c, c.path.method, t0, meta)
+
+
+def warm_up(config: ProgramConfig | None = None) -> None:
+    """Compile (or load from numba's cache) every kernel the stack runs under ``config``.
+
+    A fixed panel of both defect classes (one-circle defects along the panel, so that the
+    zones' path problems are large enough for the path method's kernels, and an elongated
+    defect that needs the lattice search, the redundancy drop and the refinement) through
+    :func:`build_program`.  The plant calls it before it forks its worker processes, which
+    then inherit the compiled code instead of each compiling or loading it again.
+    """
+    from shapely.geometry import Polygon
+
+    from linesim.panels.model import Defect, Panel, rectangle_outline
+
+    a = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+    ring = np.c_[np.cos(a), np.sin(a)]
+    defects = [Defect(f"warm-{i}", Polygon(ring * 0.008 + [0.1 + 0.15 * i, 0.1 + 0.03 * (i % 9)]))
+               for i in range(13)]
+    big = ring * [0.03, 0.016] @ np.array([[0.96, 0.28], [-0.28, 0.96]]) + [1.0, 0.35]
+    defects.append(Defect("warm-big", Polygon(big)))
+    panel = Panel("warm-up", 2.015, 0.515, 0.021, 10.0, rectangle_outline(2.015, 0.515),
+                  tuple(defects), ())
+    build_program(panel, "top", config)  # (under strict constraints it may be rejected
+    # early; then the kernels it did not reach compile on their first use, as without it)
