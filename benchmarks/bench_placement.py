@@ -164,7 +164,7 @@ def main() -> None:
     for _ in range(5):
         ds = []
         while len(ds) < 14:
-            poly = gen._place(gen.defect_polygon(), outline, 2.015, 0.515)
+            poly = gen.place_defect(outline, 2.015, 0.515)
             if poly is not None:
                 ds.append(poly)
         t0 = time.perf_counter()

@@ -323,3 +323,18 @@ def test_side_name_is_checked():
     p = Panel("P1", 1.0, 0.5, 0.02, 5.0, rectangle_outline(1.0, 0.5))
     with pytest.raises(ValueError, match=r"side must be 'top' or 'bottom', got 'left'"):
         side_to_geojson(p, "left")
+
+
+def test_place_defect_puts_a_defect_of_the_class_inside_the_margin():
+    from linesim.panels import PanelGenerator
+
+    gen = PanelGenerator(np.random.default_rng(4))
+    outline = rectangle_outline(2.015, 0.515)
+    inner = outline.buffer(-gen.cfg.edge_margin)
+    placed = [gen.place_defect(outline, 2.015, 0.515, "single") for _ in range(30)]
+    assert all(p is not None and inner.contains(p) for p in placed)
+    r = gen.cfg.patch_radius
+    lo, hi = gen.cfg.single_radius
+    radii = [shapely.minimum_bounding_radius(p) / r for p in placed]
+    assert all(lo - 1e-9 <= x <= hi + 1e-9 for x in radii)
+    assert gen.place_defect(rectangle_outline(0.03, 0.03), 0.03, 0.03, "big") is None

@@ -133,6 +133,15 @@ class PanelGenerator:
         centre = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(hull)))
         return (xy - centre[0]) * scale
 
+    def place_defect(self, outline: Polygon, length: float, width: float,
+                     size_class: str | None = None) -> Polygon | None:
+        """One defect contour (:meth:`defect_polygon`) at a random spot inside ``outline``,
+        at least ``edge_margin`` from its edge; None after 50 misses."""
+        m = self.cfg.edge_margin
+        inner = shapely.buffer(outline, -m) if m > 0 else outline
+        shapely.prepare(inner)
+        return self._place(self._defect_ring(size_class), inner, length, width)
+
     def _place(
         self, ring: np.ndarray, inner: Polygon, length: float, width: float
     ) -> Polygon | None:
