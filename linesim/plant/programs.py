@@ -26,6 +26,7 @@ import shapely
 
 from linesim.config.plant import OptimizerConfig
 from linesim.optimize import Program, build_program, place_patches, sanity_check
+from linesim.optimize.program import warm_up
 from linesim.panels import Panel
 from linesim.panels.io import PanelDataError, panel_to_dict
 
@@ -184,6 +185,7 @@ class ProgramProvider:
         self.computed = 0
         n_workers = (os.cpu_count() or 1) if workers == 0 else workers
         self._pool = ProcessPoolExecutor(max_workers=n_workers) if n_workers > 1 else None
+        self._warm = False  # the stack's kernels compiled in this process
 
     def _schedule(self, upto: int) -> None:
         upto = min(upto, len(self.panels))
@@ -208,6 +210,11 @@ class ProgramProvider:
                     todo.append((p, s))
         if self._pool is None:
             return  # computed in this process when asked for
+        if todo and not self._warm:
+            # Compile the kernels here before the pool forks its workers (at its first
+            # task), so that they inherit them instead of each compiling or loading them.
+            warm_up(self.optimizer)
+            self._warm = True
         for i in range(0, len(todo), self.chunk):
             items = todo[i:i + self.chunk]
             fut = self._pool.submit(_compute_many, items, self.optimizer)
