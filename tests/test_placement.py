@@ -67,10 +67,10 @@ def test_kernel_count_equals_shapely_reference():
         counts = lattice_counts(d, cfg)
         assert counts.shape == (12, 26, 30) and (counts > 0).all()
         for _ in range(8):
-            i, l, k = rng.integers(12), rng.integers(26), rng.integers(30)
-            pose = (k * 1e-3, l * 1e-3, i * math.pi / 36)
-            assert counts[i, l, k] == brute_count(d, pose)
-            assert len(lattice_centers(d, pose, cfg)) == counts[i, l, k]
+            i, iy, k = rng.integers(12), rng.integers(26), rng.integers(30)
+            pose = (k * 1e-3, iy * 1e-3, i * math.pi / 36)
+            assert counts[i, iy, k] == brute_count(d, pose)
+            assert len(lattice_centers(d, pose, cfg)) == counts[i, iy, k]
 
 
 def test_exhaustive_search_finds_the_brute_force_minimum_on_a_coarse_grid():
@@ -82,8 +82,8 @@ def test_exhaustive_search_finds_the_brute_force_minimum_on_a_coarse_grid():
     for _ in range(max(2, CASES // 2)):
         d = defect(rng, rng.uniform(1.2, 2.5))
         ref = min(
-            brute_count(d, (k * cfg.step_x, l * cfg.step_y, i * cfg.step_phi))
-            for i in range(3) for l in range(4) for k in range(5)
+            brute_count(d, (k * cfg.step_x, iy * cfg.step_y, i * cfg.step_phi))
+            for i in range(3) for iy in range(4) for k in range(5)
         )
         p = place_patches(d, OUTLINE, method="hex", config=cfg)
         assert p.count == ref and p.evaluated == 60 and p.feasible and p.covered
@@ -353,3 +353,80 @@ def test_property_placement_covers_and_never_exceeds_the_lattice(seed, size, n, 
     assert p.feasible == (p.reason is None)
     if p.feasible:
         _independent_constraint_check(p, d, PlacementConfig())
+
+
+def _stepped_outline(rng) -> Polygon:
+    """A non-convex panel outline: four laths with stepped ends (2.4, Figure 2.5)."""
+    start = rng.uniform(0, 0.01, 4)
+    end = 2.015 - rng.uniform(0, 0.01, 4)
+    boxes = [shapely.box(start[i], i * 0.515 / 4, end[i], (i + 1) * 0.515 / 4) for i in range(4)]
+    return shapely.union_all(boxes)
+
+
+@settings(max_examples=40)
+@given(seed=st.integers(0, 2**32 - 1), size=st.floats(0.3, 3.0), n=st.integers(3, 150),
+       k=st.integers(1, 6), edge=st.booleans())
+def test_compiled_patch_areas_equal_the_shapely_overlays(seed, size, n, k, edge):
+    """The compiled clipping areas of check_constraints' fast path against GEOS overlays:
+    defect and outline inside each patch polygon and inside each lens of two patches."""
+    from linesim.optimize import _placement_kernels as kern
+    from linesim.optimize.placement import _circle_ring_xy, _defect_areas, circle_polygons
+
+    rng = np.random.default_rng(seed)
+    outline = _stepped_outline(rng)
+    at = (rng.uniform(0.004, 0.03), 0.25) if edge else (1.0, rng.uniform(0.02, 0.49))
+    d = defect(rng, size, n, at=at)
+    centers = np.array(at) + rng.normal(0, size * R, (k, 2))
+    phase = rng.uniform(0, 2 * math.pi)
+    polys = circle_polygons(centers, R, phase)
+    i, j = np.triu_indices(k, 1)
+    kx, ky = _circle_ring_xy(R, phase)
+    dring = shapely.get_coordinates(d.exterior)[:-1]
+    oring = shapely.get_coordinates(outline.exterior)[:-1]
+    out = np.empty(k)
+    a = kern.patch_solid_areas(centers, kx, ky, dring[:, 0].copy(), dring[:, 1].copy(),
+                               oring[:, 0].copy(), oring[:, 1].copy(), i, j, out)
+    wood = lambda g: shapely.area(shapely.intersection(g, outline)) - shapely.area(  # noqa: E731
+        shapely.intersection(g, d))
+    lens = wood(shapely.intersection(polys[i], polys[j])) if k > 1 else np.zeros(0)
+    want = wood(polys) - np.bincount(i, lens, minlength=k) - np.bincount(j, lens, minlength=k)
+    assert a == pytest.approx(shapely.area(polys[0]), rel=1e-12, abs=0)
+    np.testing.assert_allclose(out, want, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(_defect_areas(centers, d, R, phase),
+                               shapely.area(shapely.intersection(polys, d)), rtol=0, atol=1e-16)
+
+
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1), sizes=st.lists(st.integers(1, 120), min_size=1, max_size=5),
+       shape=st.sampled_from(["cloud", "ring", "line", "duplicates"]))
+def test_min_enclosing_circles_equal_the_shapely_reference(seed, sizes, shape):
+    """The refinement's compiled one-centre step against GEOS's minimum bounding circle:
+    the same centre (to 1e-12 m) and every point inside, per cluster."""
+    from linesim.optimize import _placement_kernels as kern
+
+    rng = np.random.default_rng(seed)
+    clusters = []
+    for n in sizes:
+        if shape == "cloud":
+            p = rng.normal(size=(n, 2)) * 0.01
+        elif shape == "ring":  # many points on the circle: the degenerate case
+            a = rng.uniform(0, 2 * math.pi, n)
+            p = np.c_[np.cos(a), np.sin(a)] * 0.015
+        elif shape == "line":
+            p = np.outer(rng.uniform(0, 0.03, n), rng.normal(size=2))
+        else:
+            p = np.repeat(rng.normal(size=(max(1, n // 10), 2)) * 0.01, 10, axis=0)[:n]
+        clusters.append(p + rng.uniform(0, 2, 2))
+    pts = np.vstack(clusters)
+    starts = np.cumsum([0] + [len(c) for c in clusters])
+    out = np.empty((len(clusters), 2))
+    kern.min_enclosing_circles(pts[:, 0].copy(), pts[:, 1].copy(), starts, out)
+    for c, got in zip(clusters, out, strict=True):
+        mp = shapely.multipoints(c)
+        if shapely.minimum_bounding_radius(mp) == 0:  # one point (GEOS gives an empty circle)
+            want = c[0]
+        else:
+            want = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(mp)))[0]
+        assert np.hypot(*(got - want)) <= 1e-12
+        r_geos = shapely.minimum_bounding_radius(mp)
+        assert np.hypot(*(c - got).T).max() <= r_geos * (1 + 1e-9) + 1e-15

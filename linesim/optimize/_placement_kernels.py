@@ -213,8 +213,8 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
     hi = np.empty(2 * n + 2)
     mlo = np.empty(2 * n + 2)
     mhi = np.empty(2 * n + 2)
-    for l in range(n_y):
-        dy = l * step_y
+    for iy in range(n_y):
+        dy = iy * step_y
         # rows k with ymin < k row - dy < ymax
         k0 = int(math.floor((ymin + dy) / row))
         k1 = int(math.ceil((ymax + dy) / row))
@@ -240,7 +240,7 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
                     if k_hi > n_x - 1:
                         k_hi = n_x - 1
                     for k in range(k_lo, k_hi + 1):
-                        counts[l, k] += 1
+                        counts[iy, k] += 1
     return OK
 
 
@@ -387,10 +387,10 @@ def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bound
     skipped whatever the other bounds are: rounding is monotone, so the minimum fails too).
     """
     i = f // (n_y * n_x)
-    l = (f // n_x) % n_y
+    iy = (f // n_x) % n_y
     k = f % n_x
     dx = k * step_x
-    dy = l * step_y
+    dy = iy * step_y
     vx = rx[i]
     vy = ry[i]
     out = centers[: cnt + 4]
@@ -465,3 +465,347 @@ def scan_solid_bounds(rx, ry, order, flat, j0, j1, n_y, n_x, step_x, step_y, rad
             continue
         return j, True
     return j1, False
+
+
+# ----------------------------------------------------------------------------------------
+# Exact areas of a polygon inside the inscribed patch polygons (check_constraints)
+#
+# The solid wood of a patch (3.1b) is measured on the regular polygon inscribed in its circle
+# (``placement.CIRCLE_VERTICES``-gon).  Clipping a simple polygon (the defect or the panel
+# outline, non-convex allowed) by a convex one with Sutherland-Hodgman gives a polygon that
+# may have degenerate edges, but whose area is exactly the area of the intersection; the
+# lens of two patches is convex, so "clip by one, then by the other" measures the polygon
+# inside both.  These replace GEOS overlays (the same areas up to rounding, ~1e-19 m^2).
+
+
+@njit(cache=True)
+def _clip_edges(buf, src, m, kx, ky, ox, oy, mask):
+    """Clip the polygon in ``buf[src], buf[src + 1]`` (its first ``m`` vertices) by the
+    half-planes left of the edges of the closed convex CCW ring ``(kx + ox, ky + oy)`` whose
+    ``mask`` is set; returns ``(m, src, buf)`` (``buf`` (4, *) is grown when needed)."""
+    ne = kx.shape[0] - 1
+    for e in range(ne):
+        if not mask[e]:
+            continue
+        if buf.shape[1] < 2 * m + 2:
+            grown = np.empty((4, 4 * m + 8))
+            grown[src : src + 2, :m] = buf[src : src + 2, :m]
+            buf = grown
+        x0 = kx[e] + ox
+        y0 = ky[e] + oy
+        ex = kx[e + 1] + ox - x0
+        ey = ky[e + 1] + oy - y0
+        bx = buf[src]
+        by = buf[src + 1]
+        nx = buf[2 - src]
+        ny = buf[3 - src]
+        k = 0
+        sj = ex * (by[0] - y0) - ey * (bx[0] - x0)  # >= 0: inside (left of the edge)
+        for i in range(m):
+            j = i + 1 if i + 1 < m else 0
+            si = sj
+            sj = ex * (by[j] - y0) - ey * (bx[j] - x0)
+            if si >= 0.0:
+                nx[k] = bx[i]
+                ny[k] = by[i]
+                k += 1
+            if (si >= 0.0) != (sj >= 0.0):
+                t = si / (si - sj)
+                nx[k] = bx[i] + t * (bx[j] - bx[i])
+                ny[k] = by[i] + t * (by[j] - by[i])
+                k += 1
+        m = k
+        src = 2 - src
+        if m == 0:
+            break
+    return m, src, buf
+
+
+@njit(cache=True)
+def _ring_area(bx, by, m):
+    """Area of the polygon of the first ``m`` vertices (shoelace, either orientation)."""
+    if m < 3:
+        return 0.0
+    s = 0.0
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        s += bx[i] * by[j] - bx[j] * by[i]
+    return abs(0.5 * s)
+
+
+@njit(cache=True)
+def _ring_box(kx, ky, ox, oy):
+    """Bounding box (x_lo, y_lo, x_hi, y_hi) of the closed ring ``(kx + ox, ky + oy)``."""
+    x_lo = np.inf
+    x_hi = -np.inf
+    y_lo = np.inf
+    y_hi = -np.inf
+    for e in range(kx.shape[0] - 1):
+        x_lo = min(x_lo, kx[e])
+        x_hi = max(x_hi, kx[e])
+        y_lo = min(y_lo, ky[e])
+        y_hi = max(y_hi, ky[e])
+    return x_lo + ox, y_lo + oy, x_hi + ox, y_hi + oy
+
+
+@njit(cache=True)
+def _clip_box(buf, src, m, x_lo, y_lo, x_hi, y_hi):
+    """Clip by an axis-parallel box (a convex polygon that contains the ring to clip by)."""
+    box_x = np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
+    box_y = np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
+    return _clip_edges(buf, src, m, box_x, box_y, 0.0, 0.0, np.ones(4, np.bool_))
+
+
+@njit(cache=True)
+def _clip_violated(buf, src, m, kx, ky, ox, oy, apothem, mask):
+    """Clip by the edges of the convex ring ``(kx + ox, ky + oy)`` (about ``(ox, oy)``, its
+    edges at distance >= ``apothem`` from there) that some vertex violates: a half-plane that
+    holds every vertex holds the polygon and every point that clipping creates (they lie on
+    its edges).  A vertex within ``apothem`` of the centre violates none."""
+    ne = kx.shape[0] - 1
+    mask[:] = False
+    bx = buf[src]
+    by = buf[src + 1]
+    a2 = apothem * apothem * (1.0 - 1e-12)
+    for i in range(m):
+        px = bx[i] - ox
+        py = by[i] - oy
+        if px * px + py * py <= a2:
+            continue
+        for e in range(ne):
+            if not mask[e]:
+                ex = kx[e + 1] - kx[e]
+                ey = ky[e + 1] - ky[e]
+                if ex * (py - ky[e]) - ey * (px - kx[e]) < 0.0:
+                    mask[e] = True
+    return _clip_edges(buf, src, m, kx, ky, ox, oy, mask)
+
+
+@njit(cache=True)
+def _area_inside(sx, sy, cx, cy, kx, ky, ox2, oy2, two, buf, mask):
+    """Area of the polygon ``(sx, sy)`` inside the ring ``(kx, ky)`` at ``(cx, cy)`` and, when
+    ``two``, also inside the same ring at ``(cx + ox2, cy + oy2)``; coordinates relative to
+    ``(cx, cy)`` for accuracy.  The ring is convex, CCW and about the origin.  Returns
+    ``(area, buf)``."""
+    m = sx.shape[0]
+    if buf.shape[1] < 2 * m + 8:
+        buf = np.empty((4, 4 * m + 8))
+    for i in range(m):
+        buf[0, i] = sx[i] - cx
+        buf[1, i] = sy[i] - cy
+    x_lo, y_lo, x_hi, y_hi = _ring_box(kx, ky, 0.0, 0.0)
+    if two:  # the box around the lens: both boxes' intersection
+        u_lo, v_lo, u_hi, v_hi = _ring_box(kx, ky, ox2, oy2)
+        x_lo = max(x_lo, u_lo)
+        y_lo = max(y_lo, v_lo)
+        x_hi = min(x_hi, u_hi)
+        y_hi = min(y_hi, v_hi)
+        if x_lo >= x_hi or y_lo >= y_hi:
+            return 0.0, buf
+    m, src, buf = _clip_box(buf, 0, m, x_lo, y_lo, x_hi, y_hi)
+    if m == 0:
+        return 0.0, buf
+    apothem = np.inf  # the ring's smallest distance from the origin to an edge line
+    ne = kx.shape[0] - 1
+    for e in range(ne):
+        ex = kx[e + 1] - kx[e]
+        ey = ky[e + 1] - ky[e]
+        apothem = min(apothem, (kx[e] * ey - ky[e] * ex) / math.hypot(ex, ey))
+    m, src, buf = _clip_violated(buf, src, m, kx, ky, 0.0, 0.0, apothem, mask)
+    if two and m > 0:
+        m, src, buf = _clip_violated(buf, src, m, kx, ky, ox2, oy2, apothem, mask)
+    return _ring_area(buf[src], buf[src + 1], m), buf
+
+
+@njit(cache=True)
+def _box_inside(sx, sy, x_lo, y_lo, x_hi, y_hi):
+    """The box lies inside the simple polygon ``(sx, sy)``: no edge of the polygon meets the
+    closed box (Liang-Barsky) and the box's centre is inside (crossing parity)."""
+    m = sx.shape[0]
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        x0 = sx[i]
+        y0 = sy[i]
+        ddx = sx[j] - x0
+        ddy = sy[j] - y0
+        t0 = 0.0
+        t1 = 1.0
+        meets = True
+        for p, q in ((-ddx, x0 - x_lo), (ddx, x_hi - x0), (-ddy, y0 - y_lo), (ddy, y_hi - y0)):
+            if p == 0.0:
+                if q < 0.0:
+                    meets = False
+                    break
+            else:
+                t = q / p
+                if p < 0.0:
+                    t0 = max(t0, t)
+                else:
+                    t1 = min(t1, t)
+                if t0 > t1:
+                    meets = False
+                    break
+        if meets:
+            return False
+    cx = 0.5 * (x_lo + x_hi)
+    cy = 0.5 * (y_lo + y_hi)
+    inside = False
+    for i in range(m):
+        j = i + 1 if i + 1 < m else 0
+        if (sy[i] > cy) != (sy[j] > cy):
+            if cx < sx[i] + (cy - sy[i]) * (sx[j] - sx[i]) / (sy[j] - sy[i]):
+                inside = not inside
+    return inside
+
+
+@njit(cache=True)
+def patch_solid_areas(centers, kx, ky, dx, dy, olx, oly, pi, pj, out):
+    """Solid-wood area [m^2] of every patch on the lattice fast path of (3.1b).
+
+    ``centers`` (n, 2); ``kx, ky`` the closed CCW inscribed polygon of a patch about the
+    origin; ``dx, dy`` the defect ring and ``olx, oly`` the outline ring (open, any
+    orientation; the defect lies inside the outline).  With ``wood(X) = area(X & outline) -
+    area(X & defect)``: ``out[k] = wood(P_k) - sum of wood(P_i & P_j)`` over the listed pairs
+    ``(pi, pj)`` that contain k (the caller lists the overlapping pairs; on this path their
+    lenses are disjoint).  Returns the area of one patch polygon.
+    """
+    n = centers.shape[0]
+    ne = kx.shape[0] - 1
+    mask = np.empty(ne, np.bool_)
+    buf = np.empty((4, 4 * max(dx.shape[0], olx.shape[0]) + 8))
+    a_patch = _ring_area(kx, ky, ne)
+    k_lo = np.inf
+    k_hi = -np.inf
+    l_lo = np.inf
+    l_hi = -np.inf
+    for e in range(ne):
+        k_lo = min(k_lo, kx[e])
+        k_hi = max(k_hi, kx[e])
+        l_lo = min(l_lo, ky[e])
+        l_hi = max(l_hi, ky[e])
+    inside = np.empty(n, np.bool_)  # the patch's bounding box lies inside the outline
+    for k in range(n):
+        inside[k] = _box_inside(olx, oly, centers[k, 0] + k_lo, centers[k, 1] + l_lo,
+                                centers[k, 0] + k_hi, centers[k, 1] + l_hi)
+        if inside[k]:
+            a_out = a_patch
+        else:
+            a_out, buf = _area_inside(olx, oly, centers[k, 0], centers[k, 1], kx, ky, 0.0,
+                                      0.0, False, buf, mask)
+        a_def, buf = _area_inside(dx, dy, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
+                                  False, buf, mask)
+        out[k] = a_out - a_def
+    for q in range(pi.shape[0]):
+        i = pi[q]
+        j = pj[q]
+        ox = centers[j, 0] - centers[i, 0]
+        oy = centers[j, 1] - centers[i, 1]
+        if inside[i] or inside[j]:  # the lens lies inside the outline: its whole area
+            a_out, buf = _area_inside(kx[:ne] + ox, ky[:ne] + oy, 0.0, 0.0, kx, ky, 0.0, 0.0,
+                                      False, buf, mask)
+        else:
+            a_out, buf = _area_inside(olx, oly, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
+                                      True, buf, mask)
+        a_def, buf = _area_inside(dx, dy, centers[i, 0], centers[i, 1], kx, ky, ox, oy,
+                                  True, buf, mask)
+        lens = a_out - a_def
+        out[i] -= lens
+        out[j] -= lens
+    return a_patch
+
+
+@njit(cache=True)
+def patch_defect_areas(centers, kx, ky, dx, dy, out):
+    """Area [m^2] of the defect ring ``(dx, dy)`` inside each patch polygon ``(kx, ky)``
+    (closed CCW, about the origin) at ``centers``; writes ``out`` and returns OK."""
+    ne = kx.shape[0] - 1
+    mask = np.empty(ne, np.bool_)
+    buf = np.empty((4, 4 * dx.shape[0] + 8))
+    for k in range(centers.shape[0]):
+        out[k], buf = _area_inside(dx, dy, centers[k, 0], centers[k, 1], kx, ky, 0.0, 0.0,
+                                   False, buf, mask)
+    return OK
+
+
+# ----------------------------------------------------------------------------------------
+# Minimum enclosing circles of point clusters (the refinement's one-centre step)
+
+
+@njit(cache=True)
+def _circle2(ax, ay, bx, by):
+    cx = 0.5 * (ax + bx)
+    cy = 0.5 * (ay + by)
+    return cx, cy, (ax - cx) ** 2 + (ay - cy) ** 2
+
+
+@njit(cache=True)
+def _circle3(ax, ay, bx, by, qx, qy):
+    """Circle through three points (the circumcircle; for (nearly) collinear points the
+    circle on the farthest pair)."""
+    bxr = bx - ax
+    byr = by - ay
+    qxr = qx - ax
+    qyr = qy - ay
+    d = 2.0 * (bxr * qyr - byr * qxr)
+    b2 = bxr * bxr + byr * byr
+    q2 = qxr * qxr + qyr * qyr
+    if abs(d) <= 1e-14 * (b2 + q2):
+        best = _circle2(ax, ay, bx, by)
+        for cand in (_circle2(ax, ay, qx, qy), _circle2(bx, by, qx, qy)):
+            if cand[2] > best[2]:
+                best = cand
+        return best
+    ux = (qyr * b2 - byr * q2) / d
+    uy = (bxr * q2 - qxr * b2) / d
+    return ax + ux, ay + uy, ux * ux + uy * uy
+
+
+@njit(cache=True)
+def _outside(x, y, cx, cy, r2):
+    return (x - cx) ** 2 + (y - cy) ** 2 > r2 * (1.0 + 1e-12) + 1e-30
+
+
+@njit(cache=True)
+def min_enclosing_circles(px, py, starts, out):
+    """Centre of the minimum enclosing circle of each cluster of points.
+
+    Cluster ``q`` is the points ``starts[q]:starts[q + 1]`` of ``(px, py)``.  The incremental
+    algorithm of Welzl (1991) in its iterative form, the points taken in a fixed scrambled
+    order (so the expected work is linear and the result deterministic).  Writes the centres
+    into ``out`` (k, 2) and returns OK.
+    """
+    nmax = 0
+    for q in range(starts.shape[0] - 1):
+        nmax = max(nmax, starts[q + 1] - starts[q])
+    xs = np.empty(nmax)
+    ys = np.empty(nmax)
+    for q in range(starts.shape[0] - 1):
+        n = starts[q + 1] - starts[q]
+        for i in range(n):
+            xs[i] = px[starts[q] + i]
+            ys[i] = py[starts[q] + i]
+        state = np.uint64(88172645463325252)
+        for i in range(n - 1, 0, -1):  # Fisher-Yates with xorshift64
+            state ^= state << np.uint64(13)
+            state ^= state >> np.uint64(7)
+            state ^= state << np.uint64(17)
+            j = int(state % np.uint64(i + 1))
+            xs[i], xs[j] = xs[j], xs[i]
+            ys[i], ys[j] = ys[j], ys[i]
+        cx = xs[0]
+        cy = ys[0]
+        r2 = 0.0
+        for i in range(1, n):
+            if not _outside(xs[i], ys[i], cx, cy, r2):
+                continue
+            cx, cy, r2 = xs[i], ys[i], 0.0
+            for j in range(i):
+                if not _outside(xs[j], ys[j], cx, cy, r2):
+                    continue
+                cx, cy, r2 = _circle2(xs[i], ys[i], xs[j], ys[j])
+                for k in range(j):
+                    if _outside(xs[k], ys[k], cx, cy, r2):
+                        cx, cy, r2 = _circle3(xs[i], ys[i], xs[j], ys[j], xs[k], ys[k])
+        out[q, 0] = cx
+        out[q, 1] = cy
+    return OK

@@ -11,9 +11,8 @@ duplicate detection (3.1.4).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import shapely
@@ -133,6 +132,15 @@ class PanelGenerator:
         scale = target / shapely.minimum_bounding_radius(hull)
         centre = shapely.get_coordinates(shapely.centroid(shapely.minimum_bounding_circle(hull)))
         return (xy - centre[0]) * scale
+
+    def place_defect(self, outline: Polygon, length: float, width: float,
+                     size_class: str | None = None) -> Polygon | None:
+        """One defect contour (:meth:`defect_polygon`) at a random spot inside ``outline``,
+        at least ``edge_margin`` from its edge; None after 50 misses."""
+        m = self.cfg.edge_margin
+        inner = shapely.buffer(outline, -m) if m > 0 else outline
+        shapely.prepare(inner)
+        return self._place(self._defect_ring(size_class), inner, length, width)
 
     def _place(
         self, ring: np.ndarray, inner: Polygon, length: float, width: float
