@@ -36,7 +36,7 @@ from linesim.optimize import Program
 from linesim.panels import Panel
 from linesim.plant.faults import Availability, fault_rng
 from linesim.plant.jobs import job_from_program
-from linesim.plant.programs import ComputedProgram, ProgramSource
+from linesim.plant.programs import ProgramSource
 from linesim.plant.repository import KnowledgeRepository
 from linesim.plant.robot import Robot, RobotJob
 from linesim.plant.scheduling import POLICIES, Buffer, BufferedPanel

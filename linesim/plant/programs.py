@@ -15,11 +15,11 @@ import json
 import os
 import sqlite3
 import time
-from collections.abc import Callable, Iterable, Sequence
-from typing import Any, Protocol
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 import shapely
@@ -28,7 +28,7 @@ from linesim.config.plant import OptimizerConfig
 from linesim.optimize import Program, build_program, place_patches, sanity_check
 from linesim.optimize.program import warm_up
 from linesim.panels import Panel
-from linesim.panels.io import PanelDataError, panel_to_dict
+from linesim.panels.io import PanelDataError
 
 #: Bump when the program computation changes in a way that invalidates cached programs.
 CACHE_VERSION = 1
@@ -123,7 +123,8 @@ class ProgramCache:
         out: dict[str, ComputedProgram] = {}
         for i in range(0, len(keys), 500):
             chunk = keys[i:i + 500]
-            q = f"SELECT key, program, wall_time FROM programs WHERE key IN ({','.join('?' * len(chunk))})"
+            q = ("SELECT key, program, wall_time FROM programs WHERE key IN "
+                 f"({','.join('?' * len(chunk))})")
             for key, prog, wall in self._db.execute(q, chunk):
                 out[key] = ComputedProgram.from_json(prog, wall)
         return out

@@ -427,8 +427,9 @@ class Robot:
         self.queue.append(panel)
         self.in_count += 1
         self.log.event(self.env.now, self.name, "arrive", job.panel)
-        self.log.add("motion", station=self.name, panel=job.panel, start=self.env.now, end=self.env.now, t_move=0.0,
-                     x0=x, x1=x, y0=panel.y, y1=panel.y, profile="none", by="conveyor1")
+        self.log.add("motion", station=self.name, panel=job.panel, start=self.env.now,
+                     end=self.env.now, t_move=0.0, x0=x, x1=x, y0=panel.y, y1=panel.y,
+                     profile="none", by="conveyor1")
         ev, self._arrival = self._arrival, self.env.event()
         ev.succeed()
         self.changed()
@@ -439,9 +440,9 @@ class Robot:
         """Record a conveyor-speed move of ``panel`` to ``x_to``; return its duration."""
         d = x_to - panel.x
         dur = conveyor_duration(d, self.cfg.conveyor_velocity, self.cfg.conveyor_rise_time)
-        self.log.add("motion", station=self.name, panel=panel.id, start=self.env.now, end=self.env.now + dur,
-                     t_move=dur, x0=panel.x, x1=x_to, y0=panel.y, y1=panel.y,
-                     profile="conveyor", by=by)
+        self.log.add("motion", station=self.name, panel=panel.id, start=self.env.now,
+                     end=self.env.now + dur, t_move=dur, x0=panel.x, x1=x_to, y0=panel.y,
+                     y1=panel.y, profile="conveyor", by=by)
         panel.x = x_to
         return dur
 
@@ -696,7 +697,8 @@ class Robot:
                                        and not self.t2.clamped and not self.t2.elevated)
             self._ho1_request = (panel, step.y)
             self.changed()
-            yield from self.wait_until(lambda: self.t2.panel is panel)  # handshake
+            # handshake (noqa B023: a predicate is only evaluated within its iteration)
+            yield from self.wait_until(lambda: self.t2.panel is panel)  # noqa: B023
             m.enter(Table1State.COUPLED)
             yield from self.wait_until(lambda: self._t1_release)
             self._t1_release = False
@@ -733,13 +735,14 @@ class Robot:
             self.changed()
             # Coupled Exit State: hold HO2 until XY-Table 1 is lowered
             m.enter(Table2State.COUPLED_EXIT)
-            yield from self.wait_until(lambda: self.t1.panel is not panel
+            yield from self.wait_until(lambda: self.t1.panel is not panel  # noqa: B023
                                        and not self.t1.elevated)
             panel.next_step += 1  # HO2 marked
             # Position / Patch States until the Move-Out Position
             yield from self._position_and_patch(
                 m, panel, "move_out", Table2State.POSITION, Table2State.PATCH, "table2")
-            yield from self.wait_until(lambda: panel.rear >= cfg.x_lb21 - POSITION_TOLERANCE)
+            yield from self.wait_until(
+                lambda: panel.rear >= cfg.x_lb21 - POSITION_TOLERANCE)  # noqa: B023
             panel.next_step += 1
             if self.outfeed:  # Conveyor 2 still holds the previous panel: blocked
                 self._flow("blocked")

@@ -21,7 +21,8 @@ SCHEMA: dict[str, tuple[str, ...]] = {
     "signals": ("time", "signal", "value"),
     # panel motion segments in robot coordinates (x = front end); the panel follows a
     # rest-to-rest profile of kind ``profile`` over [start, start + t_move], then rests
-    "motion": ("station", "panel", "start", "end", "t_move", "x0", "x1", "y0", "y1", "profile", "by"),
+    "motion": ("station", "panel", "start", "end", "t_move", "x0", "x1", "y0", "y1", "profile",
+               "by"),
     # one row per panel side that went through a robot, written when it leaves
     "sides": ("panel", "side", "station", "length", "width", "mass", "arrived", "entered",
               "left"),
