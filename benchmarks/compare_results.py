@@ -27,8 +27,10 @@ To compare a branch with main, write the reference with main's code and check wi
 branch's, over the same cache (a cache filled by other code may hold other programs)::
 
     git archive main | tar -x -C /tmp/base
-    PYTHONPATH=/tmp/base python benchmarks/compare_results.py --cache /tmp/c.sqlite --write /tmp/ref.json
-    PYTHONPATH=$PWD python benchmarks/compare_results.py --cache /tmp/c.sqlite --check /tmp/ref.json
+    PYTHONPATH=/tmp/base python benchmarks/compare_results.py --cache /tmp/c.sqlite \
+        --write /tmp/ref.json
+    PYTHONPATH=$PWD python benchmarks/compare_results.py --cache /tmp/c.sqlite \
+        --check /tmp/ref.json
 
 ``--cache`` names the shared program cache (default: a file in the system temp folder, kept
 between invocations so that the reference and the check see the same stored programs).
