@@ -171,6 +171,30 @@ def test_breaks_show_as_states_and_stop_work(cache):
     ) == 4 * len(scheduled)
 
 
+def test_a_stopped_fingerprinter_takes_no_panel_from_the_buffer(cache):
+    """A breakdown or break that comes due while a fingerprinter waits for a panel withdraws
+    its request: the buffer hands no panel to a stopped station (two lines, frequent
+    breakdowns and a break on both fingerprinters, a scanner slower than the lines so that
+    they wait for panels); the other line takes panels meanwhile."""
+    bd = {"mtbf": 0.05, "mttr": 0.04, "ttr": "constant"}
+    cal = {"shift_hours": 0.2, "breaks": [{"start": 0.1, "duration": 0.03}]}
+    res = run(layout(lines__0__count=2, scanner__cycle=30.0, lines__0__fingerprinter__faults={
+        "breakdowns": bd, "calendar": cal}), cache)
+    accounted(res)
+    ev, st = res.tables["events"], res.tables["states"]
+    taken = {fp: ev.loc[(ev.component == fp) & (ev.event == "taken_from_buffer"), "time"]
+             for fp in ("line1.fingerprinter", "line2.fingerprinter")}
+    assert sum(len(t) for t in taken.values()) >= 30
+    during_other_stop = 0
+    for fp, other in (("line1.fingerprinter", "line2.fingerprinter"),
+                      ("line2.fingerprinter", "line1.fingerprinter")):
+        stopped = intervals(st, fp, "down") + intervals(st, fp, "break")
+        assert intervals(st, fp, "down") and intervals(st, fp, "break"), fp
+        assert not inside(taken[fp].to_numpy(), stopped).any(), fp
+        during_other_stop += inside(taken[other].to_numpy(), stopped).sum()
+    assert during_other_stop > 0
+
+
 def test_same_seed_same_results_with_faults(cache):
     lay = with_breakdowns(lines__0__robot__p_unconfirmed=0.02,
                           calendar={"shift_hours": 0.2,

@@ -126,6 +126,11 @@ class Availability:
         if not (self.down or self.on_break):
             self.log.state(t, self.component, state, name, panel)
 
+    def next_change(self) -> simpy.Event:
+        """An event that fires at the station's next change of availability (a breakdown or
+        break coming due, a repair, a break's end)."""
+        return self._change
+
     def begin(self) -> Generator:
         """Wait until the station may start an action, then count it as in progress."""
         while not self.available:

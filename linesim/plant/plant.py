@@ -192,10 +192,23 @@ class Fingerprinter:
         av = self.avail
         while True:
             av.state(env.now, 0, "starved")
-            while not av.available:  # a stopped station takes no panel from the buffer
-                yield from av.begin()
-                av.end()
-            item: BufferedPanel = yield plant.buffer.get(line.name)
+            item: BufferedPanel | None = None
+            while item is None:
+                while not av.available:  # a stopped station takes no panel from the buffer
+                    yield from av.begin()
+                    av.end()
+                req = plant.buffer.get(line.name)
+                # A breakdown or a break that comes due while the station waits for a panel
+                # withdraws the request: a panel the policy gives this line meanwhile goes to
+                # another line's request, or waits in the buffer, not at a stopped station.
+                while not req.triggered and av.available:
+                    yield req | av.next_change()
+                if req.triggered:
+                    item = req.value
+                else:
+                    plant.buffer.cancel(req)
+            plant.log.event(env.now, self.name, "taken_from_buffer", item.panel.panel.id,
+                            f"after {env.now - item.arrived:.1f} s in the buffer")
             state: PanelState = item.panel
             state.line = line.name
             line.state_of[state.panel.id] = state

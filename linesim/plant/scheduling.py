@@ -151,6 +151,10 @@ class Buffer:
         self._serve()
         return ev
 
+    def cancel(self, ev: simpy.Event) -> None:
+        """Withdraw the pending request ``ev`` of :meth:`get` (nothing if it was served)."""
+        self._requests = [r for r in self._requests if r.event is not ev]
+
     def taken(self) -> None:
         """The line took over the panel it was given."""
         self.handed -= 1
