@@ -38,7 +38,8 @@ def write_store(path: str | Path, tables: Mapping[str, pd.DataFrame],
     con = sqlite3.connect(tmp)
     try:
         # no journal and no fsync while writing: the file is a temporary one that only
-        # replaces the store once complete (an interrupted write leaves no store at all)
+        # replaces the store once complete and synced (an interrupted write leaves the old
+        # store, or none)
         con.execute("PRAGMA journal_mode=OFF")
         con.execute("PRAGMA synchronous=OFF")
         for name, df in tables.items():
@@ -51,6 +52,8 @@ def write_store(path: str | Path, tables: Mapping[str, pd.DataFrame],
         con.commit()
     finally:
         con.close()
+    with open(tmp, "rb+") as f:  # on disk before it replaces the store (one fsync)
+        os.fsync(f.fileno())
     os.replace(tmp, path)
     return path
 
