@@ -1,0 +1,218 @@
+"""Figures 6.4 and 6.5: processing the 2 m panel of Figure 3.9 (thesis 6.3).
+
+The thesis measured XY-Table 1 while the robot processed the panel of Figure 3.9 (twelve
+patches, handovers at x = 0.375 m and 1.642 m): the panel position at the table's laser
+interferometer against the position trajectory, the belt velocity against the velocity
+trajectory and the actuator torque with the nominal torque (Figure 6.4, x), and the slide's
+position, velocity and force (Figure 6.5, y), each with zooms on a few positioning actions.
+
+Here the patching robot (``linesim.plant.robot``, dynamic fidelity) processes the synthetic
+panel of Figure 3.9 (:func:`linesim.figures.paths._typical_2m_panel`), and every positioning
+action's 1 ms trace (``simulate_positioning(..., record=True)``) is placed at the time the
+robot started it.  XY-Table 1 takes part in its own moves, the coupled moves (as the master,
+4.1) and its empty return to the feed-in; between actions its controllers are off: the
+belt and the slide stand, the torque and the force are zero.  Its panel position ends at
+Handover Position 2, when XY-Table 2 takes the panel alone (the thesis's reset to zero).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from linesim.config import ControlParams, ProgramConfig, RobotConfig  # noqa: E402
+from linesim.figures import figure  # noqa: E402
+
+DPI = 120
+#: The modes in which XY-Table 1's controllers run (5.2.1).
+TABLE1_MODES = ("table1", "coupled", "empty1")
+
+
+@dataclass(frozen=True)
+class PanelRun:
+    """XY-Table 1's signals over the processing of one panel, on a 1 ms grid."""
+
+    signals: pd.DataFrame  # t, x_t, v_t, x_p, v_r1, M_r1, y_t, vy_t, y_r1, vy_r1, F_r1, action
+    actions: pd.DataFrame  # start, duration, mode, kind, trajectory_time, error_x/_y,
+    # distance_x/_y
+    handover2: float  # [s] when XY-Table 2 takes the panel alone (end of the coupled zone)
+    n_patches: int
+    params: ControlParams
+
+
+@functools.lru_cache(maxsize=2)
+def panel_run(seed: int = 5, panel_mass: float = 10.0) -> PanelRun:
+    """Process the Figure 3.9 panel on the robot with dynamic positioning; record table 1."""
+    from linesim.control import simulate_positioning
+    from linesim.figures.paths import _typical_2m_panel
+    from linesim.optimize import program_from_placements
+    from linesim.plant.jobs import job_from_program
+    from linesim.plant.robot import simulate_robot
+
+    length, width, groups = _typical_2m_panel()
+    prog = program_from_placements(length, width, [(d, c) for d, c, _ in groups],
+                                   ProgramConfig())
+    cfg = RobotConfig(fidelity="dynamic")
+    job = job_from_program(prog, panel_mass, cfg=cfg)
+    traces: list[tuple[str, pd.DataFrame | None, float]] = []
+
+    def recording(mode, start, target, *, panel_mass, panel_length, fidelity, rng,
+                  params=None):
+        res = simulate_positioning(mode, start, target, panel_mass=panel_mass,
+                                   panel_length=panel_length, fidelity="dynamic", rng=rng,
+                                   params=params, record=True)
+        traces.append((mode, res.trace, res.trajectory_time))
+        return res
+
+    run = simulate_robot([job], cfg=cfg, seed=seed, positioner=recording)
+    pos = run.log.frames()["positioning"]
+    if len(pos) != len(traces):  # pragma: no cover - one row per positioner call
+        raise RuntimeError(f"{len(pos)} positioning rows for {len(traces)} actions")
+    params = ControlParams()
+    dt = params.controller.sample_time
+    end = float(run.end)
+    t = np.arange(0.0, end + dt / 2, dt)
+    cols = ("x_t", "v_t", "x_p", "v_r1", "M_r1", "y_t", "vy_t", "y_r1", "vy_r1", "F_r1")
+    sig = {c: np.full(len(t), np.nan) for c in cols}
+    action = np.full(len(t), -1)
+    rows = []
+    for k, ((mode, tr, t_traj), row) in enumerate(zip(traces, pos.itertuples(),
+                                                      strict=True)):
+        if mode not in TABLE1_MODES or tr is None or tr.empty:
+            continue
+        i0 = int(round(row.start / dt))
+        n = min(len(tr), len(t) - i0)
+        src = {"x_t": tr["x_t"], "v_t": tr["v_t"], "v_r1": tr["v_r1"], "M_r1": tr["M_r1"],
+               "y_t": tr["y_t"], "vy_t": tr["vy_t"], "y_r1": tr["y_r1"],
+               "vy_r1": tr["vy_r1"], "F_r1": tr["F_r1"],
+               # the interferometer sees the panel; an empty table has none (its belt)
+               "x_p": tr["x_r1"] if mode == "empty1" else tr["x_p"]}
+        for c in cols:
+            sig[c][i0:i0 + n] = np.asarray(src[c], float)[:n]
+        action[i0:i0 + n] = k
+        rows.append({"start": row.start, "duration": row.duration, "mode": mode,
+                     "kind": row.kind, "trajectory_time": t_traj,
+                     "error_x": row.error_x, "error_y": row.error_y,
+                     "distance_x": float(abs(tr["x_t"].iloc[-1] - tr["x_t"].iloc[0])),
+                     "distance_y": float(abs(tr["y_t"].iloc[-1] - tr["y_t"].iloc[0]))})
+    df = pd.DataFrame({"t": t, **sig, "action": action})
+    # controllers off between actions: positions hold, velocities, torque and force are 0
+    for c in ("x_t", "x_p", "y_t", "y_r1"):
+        df[c] = df[c].ffill()
+    for c in ("v_t", "v_r1", "M_r1", "vy_t", "vy_r1", "F_r1"):
+        df[c] = df[c].fillna(0.0)
+    actions = pd.DataFrame(rows)
+    coupled = actions[actions["mode"] == "coupled"]
+    ho2 = float((coupled["start"] + coupled["duration"]).max())
+    # XY-Table 1 holds the panel until Handover Position 2 (5.1); then its belt position
+    # and its interferometer are reset to zero, as in the thesis's measurement (6.3)
+    df.loc[df["t"] > ho2, ["x_t", "x_p"]] = 0.0
+    return PanelRun(df, actions, ho2, prog.n_patches, params)
+
+
+def _zoom_actions(actions: pd.DataFrame, axis: str) -> list[int]:
+    """Three actions of the panel's program to zoom in on: the longest, a medium and the
+    shortest move along ``axis`` (empty returns left out)."""
+    dist = actions["distance_x" if axis == "x" else "distance_y"]
+    moving = actions[(actions["mode"] != "empty1") & (dist > 1e-4)]
+    d = moving["distance_x" if axis == "x" else "distance_y"].sort_values()
+    picks = [d.index[-1], d.index[len(d) // 2], d.index[0]]
+    return list(dict.fromkeys(picks))
+
+
+def _figure(run: PanelRun, axis: str) -> plt.Figure:
+    d, a, p = run.signals, run.actions, run.params
+    if axis == "x":
+        pos, ref, vel, vref, act = "x_p", "x_t", "v_r1", "v_t", "M_r1"
+        nominal = p.actuator.nominal_torque
+        labels = (r"$x_{p,1}$ (panel at XY-Table 1)", r"$x_t$",
+                  r"$\dot x_{r,1}$ (belt)", r"$\dot x_t$", r"$M_{r,1}$ [N m]", r"$M_n$",
+                  "x [m]", r"$\dot x$ [m/s]")
+    else:
+        pos, ref, vel, vref, act = "y_r1", "y_t", "vy_r1", "vy_t", "F_r1"
+        nominal = p.actuator.nominal_force
+        labels = (r"$y_{r,1}$ (slide)", r"$y_t$", r"$\dot y_{r,1}$", r"$\dot y_t$",
+                  r"$F_{r,1}$ [N]", r"$F_n$", "y [m]", r"$\dot y$ [m/s]")
+    fig = plt.figure(figsize=(12, 9.5))
+    gs = fig.add_gridspec(4, 3, height_ratios=[1.2, 1, 1, 1.1], hspace=0.45, wspace=0.42)
+    ax0 = fig.add_subplot(gs[0, :])
+    ax1 = fig.add_subplot(gs[1, :], sharex=ax0)
+    ax2 = fig.add_subplot(gs[2, :], sharex=ax0)
+    ax0.plot(d["t"], d[ref], color="tab:red", lw=1.0, label=labels[1])
+    ax0.plot(d["t"], d[pos], color="k", lw=0.9, ls="--", label=labels[0])
+    ax0.set_ylabel(labels[6])
+    ax1.plot(d["t"], d[vref], color="tab:red", lw=1.0, label=labels[3])
+    ax1.plot(d["t"], d[vel], color="k", lw=0.7, label=labels[2])
+    ax1.set_ylabel(labels[7])
+    ax2.plot(d["t"], d[act], color="tab:blue", lw=0.6, label=labels[4])
+    for s in (1, -1):
+        ax2.axhline(s * nominal, color="tab:red", lw=1.0, label=labels[5] if s > 0 else None)
+    ax2.set_ylabel(labels[4])
+    ax2.set_xlabel("t [s]")
+    if axis == "x":
+        ax0.axvline(run.handover2, color="grey", lw=0.8, ls=":")
+        ax0.annotate("Handover Position 2:\nXY-Table 2 alone", (run.handover2, 0.1),
+                     fontsize=8, color="grey", xytext=(4, 0), textcoords="offset points")
+    for ax in (ax0, ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left", ncol=3)
+    picks = _zoom_actions(a, axis)
+    for j, k in enumerate(picks):
+        row = a.loc[k]
+        t0, t1 = row.start - 0.05, row.start + row.duration + 0.05
+        w = d[(d["t"] >= t0) & (d["t"] <= t1)]
+        ax = fig.add_subplot(gs[3, j])
+        ax.plot(w["t"] - row.start, w[vref], color="tab:red", lw=1.0)
+        ax.plot(w["t"] - row.start, w[vel], color="k", lw=0.8)
+        ax2b = ax.twinx()
+        ax2b.plot(w["t"] - row.start, w[act] / nominal, color="tab:blue", lw=0.6)
+        ax2b.set_ylabel("/ nominal", fontsize=7, color="tab:blue")
+        ax2b.tick_params(labelsize=7, colors="tab:blue")
+        dist = row.distance_x if axis == "x" else row.distance_y
+        ax.set_title(f"{row.kind} ({row['mode']}), {1e3 * dist:.0f} mm, {row.duration:.2f} s",
+                     fontsize=8)
+        ax.set_xlabel("t - start [s]", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    peak = float(np.nanmax(np.abs(d[act]))) / nominal
+    moving = a[a["mode"] != "empty1"]
+    fig.suptitle(
+        f"Figure {'6.4' if axis == 'x' else '6.5'}: processing the 2 m panel of Figure 3.9 "
+        f"({run.n_patches} patches), {'x' if axis == 'x' else 'y'}-direction of XY-Table 1 "
+        f"(dynamic 1 ms sub-simulation)\n{len(moving)} positioning actions: trajectories "
+        f"median {moving['trajectory_time'].median():.2f} s, longest "
+        f"{moving['trajectory_time'].max():.2f} s (with settling until the controllers are "
+        f"off: median {moving['duration'].median():.2f} s); peak "
+        f"{'torque' if axis == 'x' else 'force'} {peak:.2f} x nominal\nzooms: longest, "
+        "medium and shortest move (trajectory red, actual black, actuator / nominal blue)",
+        fontsize=10)
+    return fig
+
+
+def _save(fig, out: Path, name: str) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name}.png"
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+@figure("fig6_4", "Processing the 2 m panel of Figure 3.9, x of XY-Table 1 (Figure 6.4)")
+def fig6_4(out: Path) -> list[Path]:
+    return [_save(_figure(panel_run(), "x"), out, "fig6_4")]
+
+
+@figure("fig6_5", "Processing the 2 m panel of Figure 3.9, y of XY-Table 1 (Figure 6.5)")
+def fig6_5(out: Path) -> list[Path]:
+    return [_save(_figure(panel_run(), "y"), out, "fig6_5")]
+
+
+__all__ = ["PanelRun", "panel_run", "fig6_4", "fig6_5"]
