@@ -61,8 +61,12 @@ class PanelGeneratorConfig(Model):
     # Some defects are even too big for patching".  The size class of a defect: one patch
     # (minimum enclosing radius in single_radius x R), a few patches (few_radius x R), or too
     # big (big_radius x R).  ASSUMPTION: 0.3 % of defects too big, the rest "a few".  A panel
-    # carries ~12 defects on its two sides, so this rejects ~4 % of panels; a per-defect 2 %
-    # (our first choice) rejected a quarter of all panels, which no plant would run with.
+    # carries ~12 defects on its two sides.  Measured with the default placement constraints
+    # (PlacementConfig: at most 8 patches, 10 % solid wood per patch), 9 % of the panels are
+    # rejected (36 of 400, seed 2026): 3 % for a too-big defect, 6 % for a "few" defect near
+    # the top of few_radius whose covering needs a patch surrounded by defect and the other
+    # patches (no solid wood; 25 of 400 with big_share = 0).  A per-defect 2 % big share (our
+    # first choice) rejected a quarter of all panels.
     patch_radius: float = Field(PATCH_RADIUS, gt=0)
     single_share: float = Field(0.85, ge=0, le=1)
     big_share: float = Field(0.003, ge=0, le=1)
