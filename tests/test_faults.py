@@ -195,6 +195,22 @@ def test_a_stopped_fingerprinter_takes_no_panel_from_the_buffer(cache):
     assert during_other_stop > 0
 
 
+def test_a_stopped_turner_takes_no_panel_off_its_infeed(cache):
+    """While the turner is down, the robot before it hands on at most one panel (onto the
+    turner's infeed, one place), then it blocks: the turner takes none while stopped."""
+    bd = {"mtbf": 0.06, "mttr": 0.08, "ttr": "constant"}
+    res = run(layout(lines__0__stations__1__faults={"breakdowns": bd}), cache)
+    accounted(res)
+    ev, st = res.tables["events"], res.tables["states"]
+    down = intervals(st, "line.turner1", "down")
+    assert len(down) >= 2
+    leaves = ev.loc[(ev.component == "line.robot1") & (ev.event == "leave"), "time"].to_numpy()
+    per_stop = [int(inside(leaves, [span]).sum()) for span in down]
+    assert max(per_stop) == 1, per_stop  # robot 1 keeps working into each stop, then blocks
+    turning = intervals(st, "line.turner1", "turning")
+    assert not inside(np.array([a for a, _ in turning]), down).any()
+
+
 def test_same_seed_same_results_with_faults(cache):
     lay = with_breakdowns(lines__0__robot__p_unconfirmed=0.02,
                           calendar={"shift_hours": 0.2,

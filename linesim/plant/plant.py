@@ -260,7 +260,21 @@ class Turner:
         env, av = self.line.plant.env, self.avail
         while True:
             av.state(env.now, 0, "starved")
-            state: PanelState = yield self.inbox.get()
+            state: PanelState | None = None
+            while state is None:
+                while not av.available:  # a stopped turner takes no panel off its infeed
+                    yield from av.begin()
+                    av.end()
+                req = self.inbox.get()
+                # as the fingerprinter: a breakdown or break that comes due while it waits
+                # withdraws the request, so the panel stays on the infeed (the inbox, one
+                # place) and the robot before it blocks
+                while not req.triggered and av.available:
+                    yield req | av.next_change()
+                if req.triggered:
+                    state = req.value
+                else:
+                    req.cancel()
             yield from av.begin()
             av.state(env.now, 1, "turning", state.panel.id)
             yield env.timeout(self.cfg.t_turn)
