@@ -484,3 +484,87 @@ def test_camera_dropout_has_no_effect_in_kinematic_fidelity():
     assert not (ev.event == "divert").any() and job.diverted is None
     note = ev[ev.event == "fault_ignored"]
     assert len(note) == 1 and "no camera" in note.detail.iloc[0]
+
+
+# -- a station that stops at the very instant a panel reaches it ---------------------------
+
+def _stub_availability(env, log, start: float = 100.0, duration: float = 50.0):
+    """A station's availability with one shift break [start, start + duration) s."""
+    from linesim.config.plant import BreakConfig, CalendarConfig, StationFaults
+    from linesim.plant.faults import Availability
+
+    cal = CalendarConfig(shift_hours=1.0, breaks=[BreakConfig(start=start / 3600,
+                                                              duration=duration / 3600)])
+    return Availability(env, log, "s", "s", StationFaults(calendar=cal), None,
+                        np.random.default_rng(0))
+
+
+def test_a_panel_arriving_as_the_fingerprinter_stops_waits_in_the_buffer():
+    """The break comes due at t = 100 s and a panel reaches the buffer at the same instant
+    (the break's process runs first): the fingerprinter takes it only after the break."""
+    import types
+
+    import simpy
+
+    from linesim.plant.plant import Fingerprinter
+    from linesim.plant.scheduling import Buffer, Fifo
+    from linesim.record import EventLog
+
+    env, log = simpy.Environment(), EventLog()
+    taken = []
+    plant = types.SimpleNamespace(env=env, log=log, buffer=Buffer(env, 10, Fifo(), ["L"]),
+                                  availability=lambda *a: _stub_availability(env, log),
+                                  move=lambda state, where: taken.append(env.now),
+                                  finish=lambda *a: None)
+    robot = types.SimpleNamespace(has_space=lambda: False,
+                                  wait_until=lambda pred: iter([env.timeout(1e9)]))
+    line = types.SimpleNamespace(plant=plant, name="L", robots=[(robot, "top")], state_of={},
+                                 rng=np.random.default_rng(1))
+    cfg = types.SimpleNamespace(retries=0, t_identify=1.0, p_fail=0.0, on_fail="retry",
+                                faults=None)
+    Fingerprinter(line, "fp", cfg)
+
+    def producer():
+        yield env.timeout(100.0)
+        plant.buffer.reserved += 1
+        plant.buffer.add(types.SimpleNamespace(panel=types.SimpleNamespace(id="P1"),
+                                               predicted=1.0), 1.0)
+
+    env.process(producer())
+    env.run(until=200)
+    assert taken == [150.0]
+
+
+def test_a_panel_arriving_as_the_turner_stops_stays_on_its_infeed():
+    """The turner's break comes due at t = 100 s as the robot before it puts a panel on the
+    infeed (one place): the turner takes it off only after the break, and the next panel
+    reaches the infeed only then."""
+    import types
+
+    import simpy
+
+    from linesim.plant.plant import Turner
+    from linesim.record import EventLog
+
+    env, log = simpy.Environment(), EventLog()
+    turned, put = [], []
+
+    def hand_on(state, nxt):
+        turned.append((env.now, state.panel.id))
+        yield env.timeout(0)
+
+    plant = types.SimpleNamespace(env=env, log=log,
+                                  availability=lambda *a: _stub_availability(env, log))
+    line = types.SimpleNamespace(plant=plant, hand_on=hand_on)
+    t = Turner(line, "turner", types.SimpleNamespace(t_turn=5.0, faults=None))
+
+    def robot_before():
+        yield env.timeout(100.0)
+        for k in range(3):
+            yield t.inbox.put(types.SimpleNamespace(panel=types.SimpleNamespace(id=f"P{k}")))
+            put.append(env.now)
+
+    env.process(robot_before())
+    env.run(until=200)
+    assert put == [100.0, 150.0, 155.0]
+    assert turned == [(155.0, "P0"), (160.0, "P1"), (165.0, "P2")]

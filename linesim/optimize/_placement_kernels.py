@@ -769,7 +769,8 @@ def _outside(x, y, cx, cy, r2):
 def min_enclosing_circles(px, py, starts, out):
     """Centre of the minimum enclosing circle of each cluster of points.
 
-    Cluster ``q`` is the points ``starts[q]:starts[q + 1]`` of ``(px, py)``.  The incremental
+    Cluster ``q`` is the points ``starts[q]:starts[q + 1]`` of ``(px, py)`` (an empty cluster
+    gets NaN).  The incremental
     algorithm of Welzl (1991) in its iterative form, the points taken in a fixed scrambled
     order (so the expected work is linear and the result deterministic).  Writes the centres
     into ``out`` (k, 2) and returns OK.
@@ -781,6 +782,10 @@ def min_enclosing_circles(px, py, starts, out):
     ys = np.empty(nmax)
     for q in range(starts.shape[0] - 1):
         n = starts[q + 1] - starts[q]
+        if n <= 0:
+            out[q, 0] = np.nan
+            out[q, 1] = np.nan
+            continue
         for i in range(n):
             xs[i] = px[starts[q] + i]
             ys[i] = py[starts[q] + i]

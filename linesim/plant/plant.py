@@ -197,7 +197,7 @@ class Fingerprinter:
                 while not av.available:  # a stopped station takes no panel from the buffer
                     yield from av.begin()
                     av.end()
-                req = plant.buffer.get(line.name)
+                req = plant.buffer.get(line.name, ready=lambda: av.available)
                 # A breakdown or a break that comes due while the station waits for a panel
                 # withdraws the request: a panel the policy gives this line meanwhile goes to
                 # another line's request, or waits in the buffer, not at a stopped station.
@@ -245,15 +245,29 @@ class Fingerprinter:
             line.feed(first, state)
 
 
+class _Infeed(simpy.Store):
+    """A turner's infeed: one place; a panel is taken off it only while ``ready()`` (the
+    turner is not stopped), also when it arrives at the very instant the turner stops."""
+
+    def __init__(self, env: simpy.Environment, ready: Callable[[], bool]) -> None:
+        super().__init__(env, capacity=1)
+        self._ready = ready
+
+    def _do_get(self, event: Any) -> bool | None:
+        if self._ready():
+            return super()._do_get(event)
+        return None
+
+
 class Turner:
     """Turns a panel so that the next robot patches the other side (2.3)."""
 
     def __init__(self, line: Line, name: str, cfg: TurnerStation) -> None:
         self.line, self.name, self.cfg = line, name, cfg
         env = line.plant.env
-        self.inbox = simpy.Store(env, capacity=1)
-        self.next: Any = None
         self.avail = line.plant.availability(name, name, cfg.faults)
+        self.inbox = _Infeed(env, lambda: self.avail.available)
+        self.next: Any = None
         env.process(self._run())
 
     def _run(self) -> Generator:

@@ -99,6 +99,7 @@ def register_policy(name: str, factory: Callable[[], Policy]) -> None:
 class _Request:
     line: str
     event: simpy.Event
+    ready: Callable[[], bool] | None = None  # False: the requester may not take a panel now
 
 
 @dataclass(eq=False)
@@ -144,10 +145,14 @@ class Buffer:
         self._level()
         self._serve()
 
-    def get(self, line: str) -> simpy.Event:
-        """An event whose value is the :class:`BufferedPanel` the policy gives ``line``."""
+    def get(self, line: str, ready: Callable[[], bool] | None = None) -> simpy.Event:
+        """An event whose value is the :class:`BufferedPanel` the policy gives ``line``.
+
+        While ``ready()`` is False (the requesting station has stopped) the request is not
+        served, also when a panel arrives at the very instant the station stops.
+        """
         ev = self.env.event()
-        self._requests.append(_Request(line, ev))
+        self._requests.append(_Request(line, ev, ready))
         self._serve()
         return ev
 
@@ -168,6 +173,8 @@ class Buffer:
         while served and self._requests and self.items:
             served = False
             for req in list(self._requests):
+                if req.ready is not None and not req.ready():
+                    continue
                 item = self.policy.choose(req.line, self.items, self.loads)
                 if item is None:
                     continue

@@ -55,6 +55,12 @@ def write_store(path: str | Path, tables: Mapping[str, pd.DataFrame],
     with open(tmp, "rb+") as f:  # on disk before it replaces the store (one fsync)
         os.fsync(f.fileno())
     os.replace(tmp, path)
+    if hasattr(os, "O_DIRECTORY"):  # and the rename itself (POSIX)
+        fd = os.open(path.parent, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
     return path
 
 
