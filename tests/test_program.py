@@ -310,3 +310,30 @@ def test_warm_up_leaves_nothing_to_compile():
     done = subprocess.run([sys.executable, "-c", _WARM_UP_CHECK], capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_kernel_cache_is_keyed_by_the_whole_package(monkeypatch):
+    """Every linesim kernel's numba cache stamp includes a digest of the whole package, so a
+    change of a callee in another module recompiles its callers instead of loading stale
+    machine code; functions of other packages keep numba's own locators."""
+    from numba.core.caching import CacheImpl
+
+    from linesim import _numba_cache as nc
+    from linesim.control import _kernel as control_kernel
+    from linesim.motion import kernel as motion_kernel
+    from linesim.optimize import _placement_kernels as placement_kernels
+
+    assert nc.INSTALLED
+    for fn in (placement_kernels.count_rotation, control_kernel.run_action,
+               motion_kernel.plan_kernel):
+        loc = fn._cache._impl._locator
+        assert type(loc).__name__.startswith("Linesim"), type(loc)
+        own, package = loc.get_source_stamp()
+        assert package == nc.package_stamp() and len(package) == 64
+    outside = [c for c in CacheImpl._locator_classes if c.__name__.startswith("Linesim")]
+    assert all(c.from_function(len, __file__) is None for c in outside)
+    # a different package digest is a different stamp: numba's index then does not match
+    loc = placement_kernels.count_rotation._cache._impl._locator
+    before = loc.get_source_stamp()
+    monkeypatch.setattr(nc, "package_stamp", lambda: "0" * 64)
+    assert loc.get_source_stamp() != before

@@ -7,11 +7,13 @@ Public API: :func:`simulate_positioning` (one positioning action, ``dynamic`` or
 characteristic of Figure 6.1).  Parameters: :class:`linesim.config.ControlParams`.
 The compiled loop (:mod:`._kernel`) is private.
 
-Note on numba's cache: ``cache=True`` keys a compiled function on its own source file
-only, so after changing a callee in another module (``linesim.motion.kernel``,
-``.friction``) delete the ``__pycache__/*.nbi|*.nbc`` files of ``linesim/control``.
+Numba's cache: ``cache=True`` alone keys a compiled function on its own source file, so a
+callee changed in another module (``linesim.motion.kernel``, ``.friction``) would stay
+compiled into it; :mod:`linesim._numba_cache` keys every linesim kernel on the whole
+package instead.
 """
 
+from linesim import _numba_cache  # noqa: F401  (kernel cache keyed by the package; first)
 from linesim.control.friction import belt_friction_torque
 from linesim.control.positioning import TRACE_COLUMNS, PositioningResult, simulate_positioning
 

@@ -11,6 +11,7 @@ Pure functions and immutable trajectory objects; numpy and numba only.
   compiled (numba) core, callable from compiled code such as the 1 ms control loop.
 """
 
+from linesim import _numba_cache  # noqa: F401  (kernel cache keyed by the package; first)
 from linesim.motion.kernel import (
     ERR_ACCELERATION,
     ERR_BUFFER,

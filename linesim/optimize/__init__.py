@@ -1,6 +1,7 @@
 """The per-side optimisation stack: sanity check (3.1.4), patch placement (3.1), path
 planning (3.2) and the processing program."""
 
+from linesim import _numba_cache  # noqa: F401  (kernel cache keyed by the package; first)
 from linesim.optimize.costs import cost_matrix, pair_costs, path_cost
 from linesim.optimize.paths import METHODS, PathResult, plan_path, register_method
 from linesim.optimize.placement import Placement, place_patches

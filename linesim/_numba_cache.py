@@ -1,0 +1,71 @@
+"""Numba's on-disk kernel cache, keyed by the whole linesim source, not one file.
+
+``@njit(cache=True)`` stores compiled kernels next to their module and reuses them as long as
+*that* source file is unchanged.  A kernel that calls a kernel of another module (the control
+loop calls the motion planner, the placement calls its own helpers) has the callee compiled
+into it, so after an upgrade that changes only the callee's module numba would silently load
+the old machine code.  Here every cache locator numba knows is wrapped, for linesim's own
+functions only: the source stamp that numba compares with the stored index is extended by a
+digest of every ``.py`` file of the package, so any change of the package recompiles every
+kernel once (about 20 s), and nothing stale is ever loaded.  Functions of other packages keep
+numba's own behaviour.  Imported by ``linesim/__init__.py`` before any kernel module.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from pathlib import Path
+
+_ROOT = Path(__file__).resolve().parent
+
+
+@functools.cache
+def package_stamp() -> str:
+    """SHA-256 of every ``.py`` file of the installed linesim package (paths and bytes)."""
+    h = hashlib.sha256()
+    for path in sorted(_ROOT.rglob("*.py")):
+        h.update(path.relative_to(_ROOT).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _inside(py_file: str) -> bool:
+    try:
+        return Path(py_file).resolve().is_relative_to(_ROOT)
+    except (OSError, ValueError):
+        return False
+
+
+def _stamped(base: type) -> type:
+    class Stamped(base):  # type: ignore[misc, valid-type]
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if not _inside(py_file):
+                return None
+            return super().from_function(py_func, py_file)
+
+        def get_source_stamp(self):
+            return (super().get_source_stamp(), package_stamp())
+
+    Stamped.__name__ = Stamped.__qualname__ = f"Linesim{base.__name__}"
+    return Stamped
+
+
+def install() -> bool:
+    """Put the wrapped locators in front of numba's own (once); False if this numba has no
+    locator list to extend (then its default per-file behaviour stays)."""
+    try:
+        from numba.core.caching import CacheImpl
+    except ImportError:  # pragma: no cover - numba reorganised its caching module
+        return False
+    classes = getattr(CacheImpl, "_locator_classes", None)
+    if not isinstance(classes, list):  # pragma: no cover
+        return False
+    if any(c.__name__.startswith("Linesim") for c in classes):
+        return True
+    classes[:0] = [_stamped(c) for c in list(classes)]
+    return True
+
+
+INSTALLED = install()
