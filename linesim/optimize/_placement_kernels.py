@@ -674,15 +674,7 @@ def patch_solid_areas(centers, kx, ky, dx, dy, olx, oly, pi, pj, out):
     mask = np.empty(ne, np.bool_)
     buf = np.empty((4, 4 * max(dx.shape[0], olx.shape[0]) + 8))
     a_patch = _ring_area(kx, ky, ne)
-    k_lo = np.inf
-    k_hi = -np.inf
-    l_lo = np.inf
-    l_hi = -np.inf
-    for e in range(ne):
-        k_lo = min(k_lo, kx[e])
-        k_hi = max(k_hi, kx[e])
-        l_lo = min(l_lo, ky[e])
-        l_hi = max(l_hi, ky[e])
+    k_lo, l_lo, k_hi, l_hi = _ring_box(kx, ky, 0.0, 0.0)
     inside = np.empty(n, np.bool_)  # the patch's bounding box lies inside the outline
     for k in range(n):
         inside[k] = _box_inside(olx, oly, centers[k, 0] + k_lo, centers[k, 1] + l_lo,

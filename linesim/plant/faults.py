@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Generator
+from collections.abc import Callable, Generator
 
 import numpy as np
 import simpy
@@ -130,6 +130,23 @@ class Availability:
         """An event that fires at the station's next change of availability (a breakdown or
         break coming due, a repair, a break's end)."""
         return self._change
+
+    def take(self, request: Callable[[], simpy.Event],
+             withdraw: Callable[[simpy.Event], None]) -> Generator:
+        """Wait for what ``request()`` asks for (a panel from the buffer or an infeed), asking
+        only while the station is available; a breakdown or break that comes due while it
+        waits withdraws the request (``withdraw(req)``), so nothing is handed to a stopped
+        station, and it asks again once the station is back.  Returns the event's value."""
+        while True:
+            while not self.available:
+                yield from self.begin()
+                self.end()
+            req = request()
+            while not req.triggered and self.available:
+                yield req | self.next_change()
+            if req.triggered:
+                return req.value
+            withdraw(req)
 
     def begin(self) -> Generator:
         """Wait until the station may start an action, then count it as in progress."""

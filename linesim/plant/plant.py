@@ -192,21 +192,11 @@ class Fingerprinter:
         av = self.avail
         while True:
             av.state(env.now, 0, "starved")
-            item: BufferedPanel | None = None
-            while item is None:
-                while not av.available:  # a stopped station takes no panel from the buffer
-                    yield from av.begin()
-                    av.end()
-                req = plant.buffer.get(line.name, ready=lambda: av.available)
-                # A breakdown or a break that comes due while the station waits for a panel
-                # withdraws the request: a panel the policy gives this line meanwhile goes to
-                # another line's request, or waits in the buffer, not at a stopped station.
-                while not req.triggered and av.available:
-                    yield req | av.next_change()
-                if req.triggered:
-                    item = req.value
-                else:
-                    plant.buffer.cancel(req)
+            # a stopped station takes no panel: one the policy gives this line meanwhile goes
+            # to another line's request, or waits in the buffer
+            item: BufferedPanel = yield from av.take(
+                lambda: plant.buffer.get(line.name, ready=lambda: av.available),
+                plant.buffer.cancel)
             plant.log.event(env.now, self.name, "taken_from_buffer", item.panel.panel.id,
                             f"after {env.now - item.arrived:.1f} s in the buffer")
             state: PanelState = item.panel
@@ -274,21 +264,9 @@ class Turner:
         env, av = self.line.plant.env, self.avail
         while True:
             av.state(env.now, 0, "starved")
-            state: PanelState | None = None
-            while state is None:
-                while not av.available:  # a stopped turner takes no panel off its infeed
-                    yield from av.begin()
-                    av.end()
-                req = self.inbox.get()
-                # as the fingerprinter: a breakdown or break that comes due while it waits
-                # withdraws the request, so the panel stays on the infeed (the inbox, one
-                # place) and the robot before it blocks
-                while not req.triggered and av.available:
-                    yield req | av.next_change()
-                if req.triggered:
-                    state = req.value
-                else:
-                    req.cancel()
+            # a stopped turner takes no panel off its infeed (one place): the robot before
+            # it blocks
+            state: PanelState = yield from av.take(self.inbox.get, lambda req: req.cancel())
             yield from av.begin()
             av.state(env.now, 1, "turning", state.panel.id)
             yield env.timeout(self.cfg.t_turn)
