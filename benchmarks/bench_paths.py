@@ -8,10 +8,13 @@ compilation warm-up.  Instances (seeded):
 * ``exB-1000``: the thesis's Example B, 50 m x 0.5 m with 1000 uniform nodes (3.2.5: l2r
   185.1 m in 0.012 s, LSRH 128.0 m in 0.050 s, LS 149.9 m after 105 s; Euclidean).
 
-The oracle solves the open path with fixed ends as a closed tour through a dummy node joined
-to the start and end node at zero cost and to every other node at a prohibitive cost; the
-tour is checked to pass start - dummy - end.  Costs go to LKH as integers (see
-``lkh_open_path``); the oracle's path cost is then evaluated in floating point.
+The oracle (``tests/lkh_oracle.py``) solves the open path with fixed ends as a closed tour
+through a dummy node joined to the start and end node at zero cost and to every other node at
+a prohibitive cost; the tour is checked to pass start - dummy - end.  Costs go to LKH as
+integers; the oracle's path cost is then evaluated in floating point.
+
+Target (travel-time costs (3.5), the plant's): LSRH at its default settings within 2 % of LKH
+on the Example-B-sized instances, in at most 50 ms.
 
 Run: ``PYTHONPATH=. python benchmarks/bench_paths.py [--quick]``
 """
@@ -20,42 +23,17 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
+import sys
+from pathlib import Path
 
-import elkai
 import numpy as np
 
 from linesim.config import AntColonyConfig, PathConfig, RecedingHorizonConfig
+from linesim.config.path import THESIS_H_O
 from linesim.optimize import cost_matrix, path_cost, plan_path
 
-#: LKH reads integer weights and multiplies them by its PRECISION (100) in 32-bit ints:
-#: costs are scaled so that the dummy node's prohibitive arcs weigh this much.
-BIG_WEIGHT = 10_000_000
-
-
-def lkh_open_path(C: np.ndarray, s: int, e: int, j_upper: float, runs: int):
-    """Fixed-end open path by LKH: a closed tour through a dummy node joined to s and e.
-
-    The dummy's arcs to s and e cost 0, all its other arcs ``BIG_WEIGHT``, which is twice
-    the cost ``j_upper`` of a known path (l2r): a tour not passing s - dummy - e costs more
-    than that path, so LKH's tour does pass it; this is checked.  Returns (path, seconds).
-    """
-    n = len(C)
-    scale = BIG_WEIGHT / (2.0 * j_upper)
-    D = np.full((n + 1, n + 1), BIG_WEIGHT, dtype=np.int64)
-    D[:n, :n] = np.rint(C * scale).astype(np.int64)
-    D[n, n] = 0
-    D[n, s] = D[s, n] = D[n, e] = D[e, n] = 0
-    t0 = time.perf_counter()
-    tour = elkai.DistanceMatrix(D.tolist()).solve_tsp(runs=runs)[:-1]
-    dt = time.perf_counter() - t0
-    k = tour.index(n)
-    tour = tour[k + 1 :] + tour[:k]  # the path between the dummy's two neighbours
-    if tour[0] != s:
-        tour = tour[::-1]
-    if tour[0] != s or tour[-1] != e or sorted(tour) != list(range(n)):
-        raise RuntimeError(f"LKH tour does not pass start - dummy - end ({s}, {e})")
-    return np.array(tour), dt
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from lkh_oracle import lkh_open_path  # noqa: E402  (the oracle lives with the tests)
 
 
 def instances(quick: bool):
@@ -79,7 +57,8 @@ def methods(n: int):
         ("aco", "aco", PathConfig(), 2.0 if big else None),
         ("ls", "ls", PathConfig(), 10.0 if big else None),
         ("lsrh", "lsrh", PathConfig(), None),
-        ("lsrh h_o=30", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(h_o=30)), None),
+        (f"lsrh h_o={THESIS_H_O} thesis", "lsrh",
+         PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O)), None),
         ("lsrh+3kicks", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(restarts=3)), None),
     ]
     if not big:
@@ -102,6 +81,7 @@ def main() -> None:
         f"{'instance':<10} {'cost':<6} {'method':<18} {'J/LKH':>7} {'J/l2r':>7} "
         f"{'time ms':>9} {'LKH ms':>8}  J (mean)"
     )
+    target = None
     for name, xys in instances(args.quick):
         n = len(xys[0])
         for cost in ("euclid", "time"):
@@ -134,12 +114,21 @@ def main() -> None:
                     f"{1e3 * statistics.median(otimes):8.1f}  {np.mean(js):.3f} {unit}{flag}",
                     flush=True,
                 )
+                if name.startswith("exB") and cost == "time" and label == "lsrh":
+                    target = (max(r_or), max(times))
             print(
                 f"{name:<10} {cost:<6} {'LKH (oracle)':<18} {1.0:7.4f} "
                 f"{np.mean(np.array(oracle) / np.array(l2r)):7.4f} "
                 f"{1e3 * statistics.median(otimes):9.2f}",
                 flush=True,
             )
+
+    if target is not None:
+        worst, slowest = target
+        ok = worst <= 1.02 and slowest <= 0.05
+        print(f"target (travel times, Example B size, default LSRH): J/LKH <= 1.02 and <= 50 ms;"
+              f" worst instance {worst:.4f}, slowest {1e3 * slowest:.1f} ms: "
+              f"{'met' if ok else 'NOT met'}")
 
 
 if __name__ == "__main__":

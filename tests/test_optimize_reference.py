@@ -24,7 +24,10 @@ are what the plant sees.
 
 The reference was written by main at b34e888 + the panel-generator speed-up (75452a9), whose
 results were bit-identical to those of the code before the placement speed-up of session 1
-(the SHA-256 digests of the earlier version of this test).  By default a subset is checked
+(the SHA-256 digests of the earlier version of this test).  Deliberate changes since: the
+programs of P000100/top and P000131/top were rewritten when the LSRH horizon became h_o = 30
+(their coupled zones are longer than one window of the thesis's h_o = 20; the other programs
+and every placement are unchanged).  By default a subset is checked
 (the programs of the first ``LINESIM_REGRESSION_PANELS`` = 60 panels, the placements of the
 first 12); ``LINESIM_REGRESSION_PANELS=150`` checks everything.
 """

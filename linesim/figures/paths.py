@@ -18,7 +18,8 @@ import numpy as np  # noqa: E402
 import shapely  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
-from linesim.config import PathConfig, ProgramConfig  # noqa: E402
+from linesim.config import PathConfig, ProgramConfig, RecedingHorizonConfig  # noqa: E402
+from linesim.config.path import THESIS_H_O  # noqa: E402
 from linesim.figures import figure  # noqa: E402
 from linesim.optimize import cost_matrix, path_cost, plan_path  # noqa: E402
 from linesim.optimize.paths import _kernels as K  # noqa: E402
@@ -28,7 +29,12 @@ DPI = 120
 R = 0.015  # patch radius [m] (3.1)
 
 
+#: The thesis's path-planning settings (h_o = 20, 3.2.4) for its figures.
+THESIS_PATHS = PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O))
+
+
 def _timed(xy, method, cost, reps=5, **kw):
+    kw.setdefault("config", THESIS_PATHS)
     plan_path(xy, method, cost, **kw)  # warm-up (compilation, caches)
     runs = [plan_path(xy, method, cost, rng=np.random.default_rng(0), **kw) for _ in range(reps)]
     return runs[0], statistics.median(r.computing_time for r in runs)

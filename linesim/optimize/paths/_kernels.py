@@ -378,7 +378,7 @@ def ant_colony(
         if js < j_best:
             j_best = js
             best[:] = starts[s]
-    if n <= 3:
+    if n <= 3 or j_best <= 0.0:  # (costs are >= 0: a start path of cost 0 is optimal)
         return CONVERGED, j_best, 0
     cmax = 0.0
     for a in range(n):
