@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from linesim.config import AntColonyConfig, PathConfig, RecedingHorizonConfig
-from linesim.config.path import THESIS_H_O
+from linesim.config.path import THESIS_H_I, THESIS_H_O
 from linesim.optimize import cost_matrix, path_cost, plan_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -57,8 +57,9 @@ def methods(n: int):
         ("aco", "aco", PathConfig(), 2.0 if big else None),
         ("ls", "ls", PathConfig(), 10.0 if big else None),
         ("lsrh", "lsrh", PathConfig(), None),
-        (f"lsrh h_o={THESIS_H_O} thesis", "lsrh",
-         PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O)), None),
+        (f"lsrh {THESIS_H_O}/{THESIS_H_I} thesis", "lsrh",
+         PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O, h_i=THESIS_H_I)), None),
+        ("lsrh 30/4", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(h_o=30, h_i=4)), None),
         ("lsrh+3kicks", "lsrh", PathConfig(lsrh=RecedingHorizonConfig(restarts=3)), None),
     ]
     if not big:

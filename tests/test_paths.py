@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from linesim.config import AntColonyConfig, LocalSearchConfig, PathConfig, RecedingHorizonConfig
-from linesim.config.path import THESIS_H_O
+from linesim.config.path import THESIS_H_I, THESIS_H_O
 from linesim.optimize import METHODS, cost_matrix, path_cost, plan_path, register_method
 from linesim.optimize.paths import _kernels as K
 
@@ -286,15 +286,15 @@ def test_config_checks_its_ranges():
         70,
         1.0,
     )
-    # h_o: 30 instead of the thesis's 20 (documented at RecedingHorizonConfig)
-    assert (RecedingHorizonConfig().h_o, RecedingHorizonConfig().h_i) == (30, 4)
-    assert THESIS_H_O == 20
+    # h_o, h_i: 30, 8 instead of the thesis's 20, 4 (documented at RecedingHorizonConfig)
+    assert (RecedingHorizonConfig().h_o, RecedingHorizonConfig().h_i) == (30, 8)
+    assert (THESIS_H_O, THESIS_H_I) == (20, 4)
 
 
 def test_lsrh_on_travel_times_is_near_lkh():
     # LKH-3 (elkai) is the oracle; the benchmark holds the 2 % target on 1000 nodes
     # (Example B), this a 400-node strip of the same density: the default horizon is
-    # within 2.5 %, and not worse than the thesis's h_o = 20 by more than rounding.
+    # within 2.5 %, and not worse than the thesis's horizons (20, 4) by more than rounding.
     from lkh_oracle import lkh_open_path
 
     rng = np.random.default_rng(41)
@@ -305,7 +305,8 @@ def test_lsrh_on_travel_times_is_near_lkh():
     j_lkh = path_cost(C, ref)
     j = plan_path(xy, "lsrh", "time", rng=np.random.default_rng(0)).cost
     j20 = plan_path(xy, "lsrh", "time", rng=np.random.default_rng(0),
-                    config=PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O))).cost
+                    config=PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O,
+                                                                 h_i=THESIS_H_I))).cost
     assert j <= 1.025 * j_lkh
     assert j <= j20 * (1 + 1e-3)
 

@@ -19,7 +19,7 @@ import shapely  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
 from linesim.config import PathConfig, ProgramConfig, RecedingHorizonConfig  # noqa: E402
-from linesim.config.path import THESIS_H_O  # noqa: E402
+from linesim.config.path import THESIS_H_I, THESIS_H_O  # noqa: E402
 from linesim.figures import figure  # noqa: E402
 from linesim.optimize import cost_matrix, path_cost, plan_path  # noqa: E402
 from linesim.optimize.paths import _kernels as K  # noqa: E402
@@ -29,8 +29,8 @@ DPI = 120
 R = 0.015  # patch radius [m] (3.1)
 
 
-#: The thesis's path-planning settings (h_o = 20, 3.2.4) for its figures.
-THESIS_PATHS = PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O))
+#: The thesis's path-planning settings (h_o = 20, h_i = 4, 3.2.4) for its figures.
+THESIS_PATHS = PathConfig(lsrh=RecedingHorizonConfig(h_o=THESIS_H_O, h_i=THESIS_H_I))
 
 
 def _timed(xy, method, cost, reps=5, **kw):

@@ -306,7 +306,15 @@ def receding_horizon(
     """
     n = p.size
     cs = np.empty((h_o + 2, h_o + 2))
+    prev = np.empty((h_o + 2, h_o + 2))
     glb = np.empty(h_o + 2, dtype=np.int64)
+    # Consecutive windows share all but h_i of their nodes: an arc whose both ends were in
+    # the previous window takes its cost from the previous CSub (the same number), so only
+    # the arcs of the nodes entering the window are computed.  ``slot[u]`` is node u's
+    # index in the previous CSub, -1 when it was not in the previous window.
+    slot = np.full(n, -1, dtype=np.int64)
+    pglb = np.empty(h_o + 2, dtype=np.int64)
+    pw = 0
     i_s = 0
     i_e = n - 1 if h_o + 2 > n else h_o + 1
     windows = 0
@@ -317,15 +325,28 @@ def receding_horizon(
         for a in range(w):
             cs[a, a] = 0.0
             u = glb[a]
+            su = slot[u]
             for b in range(a + 1, w):
                 v = glb[b]
-                c = arc_cost(xy[u, 0], xy[u, 1], xy[v, 0], xy[v, 1], no_y[u] or no_y[v], kind, lim)
+                sv = slot[v]
+                if su >= 0 and sv >= 0:
+                    c = prev[su, sv]
+                else:
+                    c = arc_cost(xy[u, 0], xy[u, 1], xy[v, 0], xy[v, 1], no_y[u] or no_y[v],
+                                 kind, lim)
                 cs[a, b] = c
                 cs[b, a] = c
         loc = np.arange(w)
         status, _ = refine(cs[:w, :w], loc, iters_per_node * w, restarts, state, deadline)
         for a in range(1, w - 1):
             p[i_s + a] = glb[loc[a]]
+        for a in range(pw):
+            slot[pglb[a]] = -1
+        for a in range(w):
+            slot[glb[a]] = a
+            pglb[a] = glb[a]
+        pw = w
+        cs, prev = prev, cs
         windows += 1
         if status == TIME_BUDGET:
             return TIME_BUDGET, windows
