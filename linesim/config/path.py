@@ -75,10 +75,12 @@ class RecedingHorizonConfig(Model):
     the thesis's h_o = 5 h_i = 20, h_i = 4.  On travel-time costs (3.5), the plant's, the
     thesis's horizons end 2.2-3.3 % above LKH-3 on Example-B-sized instances (1000 nodes on
     50 m x 0.5 m); a wider window (h_o = 30) brings it within 1.7 % (worst of 6 instances,
-    mean 1.4 %), and moving it on by 8 instead of 4 positions halves the number of windows:
-    about 2.2 times the thesis's time instead of 3.4 times it (paired runs on 1000 nodes;
-    h_o = 30 with h_i = 4: 1.5 %).  With the Euclidean costs of 3.2.5 all are within 1.3 %.
-    Zones of up to h_o + 2 patches are one window either way.
+    mean 1.5 %), and moving it on by 8 instead of 4 positions halves the number of windows:
+    about 2.1 times the thesis's time instead of 3.4 times it (paired runs on the same six
+    instances, ``benchmarks/bench_paths.py --target``: 23 ms CPU per 1000-node path, slowest
+    25 ms, within the 50 ms asked of it; the thesis's horizons 11 ms; h_o = 30 with h_i = 4:
+    1.2 % in 37 ms).  With the Euclidean costs of 3.2.5 all are within 1.3 %.  Zones of up to
+    h_o + 2 patches are one window either way.
     """
 
     h_o: int = Param(
