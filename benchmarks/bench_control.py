@@ -26,7 +26,8 @@ import numpy as np
 from linesim.config.control import ControlParams
 from linesim.control import _kernel as K
 from linesim.control import simulate_positioning
-from linesim.control.positioning import _MODES, _pack
+from linesim.control._params import RESULT, TRACE, pack_settings
+from linesim.control.positioning import _action_inputs
 
 
 def _moves(rng: np.random.Generator, mode: str, n: int) -> list[tuple]:
@@ -47,19 +48,12 @@ def _moves(rng: np.random.Generator, mode: str, n: int) -> list[tuple]:
     return out
 
 
-def _kernel_args(mode: str, params: ControlParams, mass: float, length: float):
-    base, normal, _ = _pack(params)
-    p = base.copy()
-    p[K.P_MP] = mass
-    p[K.P_L] = length
-    sl = params.slip
-    n = 2 if mode == "coupled" else 1
-    p[K.P_SLIP_LOAD] = mass / (sl.reference_mass * sl.clamping_pressure * n)
-    tab = np.zeros((2, K.N_T))
-    for i in range(2):
-        tab[i, K.T_FS], tab[i, K.T_FC], _, tab[i, K.T_FD] = normal
-        tab[i, K.T_GA], tab[i, K.T_GB] = sl.gain_accel, sl.gain_brake
-    return p, tab
+def _kernel_args(mode: str, params: ControlParams, start, goal, mass: float, length: float):
+    """The kernel's settings and action records of one move, nominal draws (no rng)."""
+    settings, normal, high = pack_settings(params)
+    action = _action_inputs(mode, start[0], start[1], goal[0], goal[1], mass, length, params,
+                            normal, high, None)
+    return settings, action
 
 
 def bench_modes(n: int, seed: int) -> None:
@@ -72,14 +66,14 @@ def bench_modes(n: int, seed: int) -> None:
         rng = np.random.default_rng(seed)
         moves = _moves(rng, mode, n)
         # kernel only
-        out = np.zeros(K.N_R)
-        trace = np.empty((1, K.N_C))
+        out = np.zeros(1, RESULT)
+        trace = np.empty(1, TRACE)
         steps = 0
+        args = [_kernel_args(mode, params, s, g, m, L) for (s, g, m, L) in moves]
         t0 = time.perf_counter()
-        for (s, g, m, L) in moves:
-            p, tab = _kernel_args(mode, params, m, L)
-            K.run_action(_MODES[mode], s[0], s[1], g[0], g[1], p, tab, False, trace, out)
-            steps += int(out[K.R_STEPS])
+        for settings, action in args:
+            K.run_action(settings, action, False, trace, out)
+            steps += int(out[0]["steps"])
         t_kernel = time.perf_counter() - t0
         # through the entry point, with per-action random draws
         per = []

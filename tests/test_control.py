@@ -23,7 +23,7 @@ from linesim.config.control import (
     SlideFriction,
 )
 from linesim.control import belt_friction_torque, simulate_positioning
-from linesim.control._kernel import _karnopp
+from linesim.control._plant import karnopp
 
 CASES = int(os.environ.get("LINESIM_TEST_CASES", "30"))
 TOL = 1e-3
@@ -437,11 +437,11 @@ def test_friction_characteristic_matches_the_measured_points():
 
 
 def test_stiction_holds_below_and_breaks_away_above():
-    assert _karnopp(0.0, 99.0, 0.0, 100.0, 20.0, 1e-3) == (0.0, 0.0)
-    v, a = _karnopp(0.0, 120.0, 0.0, 100.0, 20.0, 1e-3)
+    assert karnopp(0.0, 99.0, 0.0, 100.0, 20.0, 1e-3) == (0.0, 0.0)
+    v, a = karnopp(0.0, 120.0, 0.0, 100.0, 20.0, 1e-3)
     assert a == pytest.approx(1.0) and v == pytest.approx(1e-3)
     # sliding into a zero crossing ends at rest, not reversed
-    v, _ = _karnopp(1e-4, 0.0, 100.0, 100.0, 20.0, 1e-3)
+    v, _ = karnopp(1e-4, 0.0, 100.0, 100.0, 20.0, 1e-3)
     assert v == 0.0
 
 

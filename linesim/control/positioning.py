@@ -33,8 +33,8 @@ How an action runs (``fidelity="dynamic"``)
    switched off for patching, provided the encoders still show both axes on target
    (otherwise settling restarts).  Where no camera sees the panel (or the camera is
    disabled, or the table is empty) the encoder is all the plant knows, and it confirms x
-   instead (assumption).  A lost camera sample (``CameraParams.dropout``, a fault of
-   issue #8) delivers nothing: no update and no confirmation at that tick; if every
+   instead (assumption).  A lost camera sample (``CameraParams.dropout``, a camera
+   fault) delivers nothing: no update and no confirmation at that tick; if every
    sample is lost the action times out at ``max_duration`` and reports ``confirmed=False``.
 
 ``fidelity="kinematic"`` skips the integration: ``duration = max(T_x, T_y) +
@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -57,7 +56,7 @@ import pandas as pd
 
 from linesim.config.control import FIDELITIES, ControlParams, Fidelity, Mode
 from linesim.control import _kernel as K
-from linesim.control.friction import belt_coefficients, slide_coefficients
+from linesim.control._params import ACTION, RESULT, TRACE, TRACE_COLUMNS, pack_settings
 from linesim.motion import p2p_duration_scalar
 
 _MODES = {
@@ -69,8 +68,6 @@ _MODES = {
 }
 
 __all__ = ["PositioningResult", "simulate_positioning", "TRACE_COLUMNS"]
-
-TRACE_COLUMNS = K.TRACE_COLUMNS
 
 
 @dataclass(frozen=True)
@@ -119,69 +116,6 @@ class PositioningResult:
     trace: pd.DataFrame | None = None
 
 
-@lru_cache(maxsize=64)
-def _pack(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...], tuple[float, ...]]:
-    """Scalars of ``params`` as the kernel's vector, plus the two breakaway forces [N]."""
-    p = np.zeros(K.N_P)
-    tb, fr, ac, sl, cam = params.table, params.friction_x, params.actuator, params.slip, (
-        params.camera)
-    c, act, lim = params.controller, params.action, params.limits
-    r = tb.belt_radius
-    p[K.P_TS] = c.sample_time
-    p[K.P_SUB] = act.substeps
-    p[K.P_R] = r
-    p[K.P_JM] = tb.inertia_x / r**2
-    p[K.P_MR] = tb.slide_mass
-    p[K.P_MN] = ac.nominal_torque
-    p[K.P_FN] = ac.nominal_force
-    p[K.P_TX] = ac.time_constant_x
-    p[K.P_TY] = ac.time_constant_y
-    p[K.P_MLIM] = ac.torque_limit_ratio * ac.nominal_torque
-    p[K.P_FLIM] = ac.force_limit_ratio * ac.nominal_force
-    p[K.P_KX] = c.position_gain_x
-    p[K.P_KPX] = c.velocity_kp_x
-    p[K.P_KIX] = c.velocity_ki_x
-    p[K.P_KFFX] = c.feedforward_x
-    p[K.P_KY] = c.position_gain_y
-    p[K.P_KPY] = c.velocity_kp_y
-    p[K.P_KIY] = c.velocity_ki_y
-    p[K.P_KFFY] = c.feedforward_y
-    p[K.P_KVX] = c.velocity_feedforward_x
-    p[K.P_KVY] = c.velocity_feedforward_y
-    p[K.P_SLAVE_I] = c.slave_integral_share
-    p[K.P_SLAVE_P] = c.slave_proportional_share
-    p[K.P_MPNOM] = c.nominal_panel_mass
-    p[K.P_QX] = 1.0 / c.encoder_resolution_x
-    p[K.P_QY] = 1.0 / c.encoder_resolution_y
-    p[K.P_DEADBAND] = c.update_deadband
-    p[K.P_VX], p[K.P_AX], p[K.P_JX] = lim.x.as_tuple()
-    p[K.P_VY], p[K.P_AY], p[K.P_JY] = lim.y.as_tuple()
-    p[K.P_SLIP_ON] = 1.0 if sl.enabled else 0.0
-    p[K.P_SLIP_CAP] = sl.max_slip / sl.clamping_pressure
-    p[K.P_SLIP_TF] = sl.filter_time
-    p[K.P_SLIP_BLEND] = sl.blend_power
-    p[K.P_NOISE] = sl.noise_ratio
-    p[K.P_CAM_ON] = 1.0 if cam.enabled else 0.0
-    p[K.P_TSV] = cam.sample_time
-    p[K.P_TDV] = cam.delay
-    p[K.P_QCAM] = cam.resolution
-    p[K.P_C1LO], p[K.P_C1HI] = cam.view_1
-    p[K.P_C2LO], p[K.P_C2HI] = cam.view_2
-    p[K.P_TOL] = act.tolerance
-    p[K.P_SETTLE] = act.settling_time
-    p[K.P_TMAX] = act.max_duration
-    p[K.P_VREST] = act.rest_velocity
-    p[K.P_KLAT] = params.lateral.stiffness
-    p[K.P_CLAT] = params.lateral.damping
-    p[K.P_DY2] = params.lateral.initial_offset
-    p[K.P_FYS], p[K.P_FYC], p[K.P_FYVS], p[K.P_FYD] = slide_coefficients(params.friction_y)
-    normal = belt_coefficients(fr, tb, ac, fr.breakaway_ratio)
-    high = belt_coefficients(fr, tb, ac, fr.breakaway_ratio_high)
-    p[K.P_FXVS] = normal[2]
-    p.flags.writeable = False
-    return p, normal, high
-
-
 def _check_point(name: str, value: Any) -> tuple[float, float]:
     # (scalar checks with math, not numpy: this runs twice per action, ~10^5 times a shift)
     try:
@@ -192,6 +126,54 @@ def _check_point(name: str, value: Any) -> tuple[float, float]:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ValueError(f"{name} must be finite, got {(x, y)!r}")
     return x, y
+
+
+def _action_inputs(mode: Mode, x0: float, y0: float, x1: float, y1: float,
+                   panel_mass: float, panel_length: float, params: ControlParams,
+                   normal: tuple[float, ...], high: tuple[float, ...],
+                   rng: np.random.Generator | None) -> np.ndarray:
+    """The kernel's inputs of one action (a 1-element :data:`._params.ACTION` array), with
+    the per-action draws from ``rng`` (nominal values without one)."""
+    action = np.zeros(1, ACTION)
+    a = action[0]
+    a["mode"] = _MODES[mode]
+    a["x_start"], a["y_start"], a["x_goal"], a["y_goal"] = x0, y0, x1, y1
+    a["panel_mass"] = panel_mass
+    a["panel_length"] = panel_length
+    sl, fr, cam = params.slip, params.friction_x, params.camera
+    n_belts = 2 if mode == "coupled" else 1
+    a["slip_load"] = panel_mass / (sl.reference_mass * sl.clamping_pressure * n_belts)
+    tab = a["tables"]
+    scale = (1.0, fr.table2_scale)
+    gains = np.ones((2, 2))
+    if rng is not None:
+        high_draw = rng.random(2) < fr.high_breakaway_probability
+        gains = np.exp(sl.variation * rng.standard_normal((2, 2)))
+        if mode == "coupled":
+            # one panel clamped by both belts slips against both alike (the belts run at
+            # the same speed, 6.2); only the band-limited noise differs between them
+            gains[1] = gains[0]
+        tab["noise_weight"] = rng.standard_normal((2, 3)) / np.sqrt(3.0)
+        tab["noise_omega"] = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
+        tab["noise_phase"] = rng.uniform(0.0, 2 * np.pi, (2, 3))
+        phase = rng.uniform(0.0, cam.sample_time) if cam.random_phase else 0.0
+    else:
+        high_draw = np.zeros(2, dtype=bool)
+        phase = 0.0
+    a["camera_phase"] = phase
+    if cam.dropout > 0.0 and rng is not None:
+        # drawn only when the fault is on, so fault-free runs keep their random streams
+        a["camera_dropout"] = cam.dropout
+        a["camera_seed"] = rng.integers(2**53)
+    for i in range(2):
+        f_s, f_c, _, d = high if high_draw[i] else normal
+        tab[i]["breakaway"] = f_s * scale[i]
+        tab[i]["coulomb"] = f_c * scale[i]
+        tab[i]["viscous"] = d * scale[i]
+        tab[i]["gain_accel"] = sl.gain_accel * gains[i, 0]
+        tab[i]["gain_brake"] = sl.gain_brake * gains[i, 1]
+
+    return action
 
 
 def simulate_positioning(
@@ -261,69 +243,36 @@ def simulate_positioning(
             trajectory_time=t_traj, positioned_time=t_traj, steps=0,
         )
 
-    base, normal, high = _pack(params)
-    p = base.copy()
-    p[K.P_MP] = panel_mass
-    p[K.P_L] = panel_length
-    sl, fr, cam = params.slip, params.friction_x, params.camera
-    n_belts = 2 if mode == "coupled" else 1
-    p[K.P_SLIP_LOAD] = panel_mass / (sl.reference_mass * sl.clamping_pressure * n_belts)
-    tab = np.zeros((2, K.N_T))
-    scale = (1.0, fr.table2_scale)
-    gains = np.ones((2, 2))
-    if rng is not None:
-        high_draw = rng.random(2) < fr.high_breakaway_probability
-        gains = np.exp(sl.variation * rng.standard_normal((2, 2)))
-        if mode == "coupled":
-            # one panel clamped by both belts slips against both alike (the belts run at
-            # the same speed, 6.2); only the band-limited noise differs between them
-            gains[1] = gains[0]
-        tab[:, K.T_W:K.T_W + 3] = rng.standard_normal((2, 3)) / np.sqrt(3.0)
-        tab[:, K.T_OM:K.T_OM + 3] = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
-        tab[:, K.T_PH:K.T_PH + 3] = rng.uniform(0.0, 2 * np.pi, (2, 3))
-        phase = rng.uniform(0.0, cam.sample_time) if cam.random_phase else 0.0
-    else:
-        high_draw = np.zeros(2, dtype=bool)
-        phase = 0.0
-    p[K.P_CAM_PHASE] = phase
-    if cam.dropout > 0.0 and rng is not None:
-        # drawn only when the fault is on, so fault-free runs keep their random streams
-        p[K.P_CAM_DROP] = cam.dropout
-        p[K.P_CAM_SEED] = float(rng.integers(2**53))
-    for i in range(2):
-        f_s, f_c, _, d = high if high_draw[i] else normal
-        tab[i, K.T_FS] = f_s * scale[i]
-        tab[i, K.T_FC] = f_c * scale[i]
-        tab[i, K.T_FD] = d * scale[i]
-        tab[i, K.T_GA] = sl.gain_accel * gains[i, 0]
-        tab[i, K.T_GB] = sl.gain_brake * gains[i, 1]
-
+    settings, normal, high = pack_settings(params)
+    action = _action_inputs(mode, x0, y0, x1, y1, panel_mass, panel_length, params, normal,
+                            high, rng)
     ts = params.controller.sample_time
     n_rows = int(np.floor(act.max_duration / ts + 0.5)) + 2 if record else 1
-    trace = np.empty((n_rows, K.N_C))
-    out = np.zeros(K.N_R)
-    status = K.run_action(_MODES[mode], x0, y0, x1, y1, p, tab, record, trace, out)
+    trace = np.empty(n_rows, TRACE)
+    result = np.zeros(1, RESULT)
+    status = K.run_action(settings, action, record, trace, result)
     if status < 0:
         raise ValueError(
             f"trajectory planning failed (status {status}) for the move from {start!r} to "
             f"{target!r} with limits x={params.limits.x.as_tuple()}, "
             f"y={params.limits.y.as_tuple()}"
         )
+    out = result[0]
     df = None
     if record:
-        df = pd.DataFrame(trace[: int(out[K.R_ROWS])], columns=list(K.TRACE_COLUMNS))
+        df = pd.DataFrame(trace[: int(out["rows"])])
         df["updated"] = df["updated"] > 0.5
     return PositioningResult(
-        duration=float(out[K.R_DURATION]),
-        error_x=float(out[K.R_ERR_X]),
-        error_y=float(out[K.R_ERR_Y]),
-        updates=int(out[K.R_UPDATES]),
-        peak_torque_ratio=float(out[K.R_PEAK_M]),
-        peak_force_ratio=float(out[K.R_PEAK_F]),
-        confirmed=bool(out[K.R_CONFIRMED] > 0.5),
-        trajectory_time=float(out[K.R_T_TRAJ]),
-        positioned_time=float(out[K.R_T_POS]),
-        steps=int(out[K.R_STEPS]),
+        duration=float(out["duration"]),
+        error_x=float(out["error_x"]),
+        error_y=float(out["error_y"]),
+        updates=int(out["updates"]),
+        peak_torque_ratio=float(out["peak_torque_ratio"]),
+        peak_force_ratio=float(out["peak_force_ratio"]),
+        confirmed=bool(out["confirmed"]),
+        trajectory_time=float(out["trajectory_time"]),
+        positioned_time=float(out["positioned_time"]),
+        steps=int(out["steps"]),
         trace=df,
     )
 
