@@ -17,7 +17,6 @@ import os
 import platform
 import time
 from collections.abc import Callable, Mapping
-from contextvars import ContextVar
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -268,6 +267,16 @@ def run(
             config, replications, hours=hours, panels=panels, seed=seed, fidelity=fidelity,
             warmup=warmup, out=out, progress=progress, cache=cache, report=report,
             check=check, set=set)
+    return _run_single(config, hours=hours, panels=panels, seed=seed, fidelity=fidelity,
+                       warmup=warmup, out=out, progress=progress, cache=cache, report=report,
+                       check=check, set=set)
+
+
+def _run_single(config, *, hours, panels, seed, fidelity, warmup, out, progress, cache,
+                report, check, set, replica_repository: Path | None = None) -> RunResult:
+    """:func:`run` without replications.  ``replica_repository``: where a replication
+    (which has no output folder) writes its knowledge repository; None keeps it in memory
+    (a run with ``out`` writes it into its output folder)."""
     from linesim.plant.programs import ProgramCache, ProgramProvider, default_cache_path
 
     t_wall = time.perf_counter()
@@ -311,7 +320,9 @@ def run(
             cache_obj = ProgramCache(cache_path)
         provider = ProgramProvider(plist, sides, layout.program_config(), cache=cache_obj,
                                    workers=layout.repository.workers)
-        return _simulate(layout, plist, provider, corrupt, stage, repo_name, check, report_cb,
+        repo_path = (replica_repository if stage is None
+                     else None if repo_name is None else stage.file(repo_name))
+        return _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_cb,
                          source, report, t_wall)
     finally:
         if provider is not None:
@@ -347,12 +358,10 @@ def _open_stage(out):
     return OutputStage(out)
 
 
-def _simulate(layout, plist, provider, corrupt, stage, repo_name, check, report_cb, source,
+def _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_cb, source,
               report, t_wall) -> RunResult:
     from linesim.record.store import RESULTS_FILE, ResultsWriter
 
-    repo_path = (_REPLICA_REPOSITORY.get() if stage is None
-                 else None if repo_name is None else stage.file(repo_name))
     # the results store is written while the run goes on: the state, signal, event, motion,
     # positioning and patch records stream to it in chunks (memory does not grow with the
     # horizon)
@@ -552,21 +561,13 @@ def _robot_scenario(scenario, source, stage, *, seed, fidelity, report, t_wall) 
     return result
 
 
-#: The knowledge repository file of the replication running in this process (None: in
-#: memory); the replications' files are combined into the run's (``_replicate``).
-_REPLICA_REPOSITORY: ContextVar[Path | None] = ContextVar("linesim_replica_repository",
-                                                          default=None)
-
-
 def _replication(config: PlantLayout, seed: int, kw: dict[str, Any],
                  repository: Path | None = None) -> RunResult:
     """One replication in a worker process: the results in memory; only its knowledge
-    repository is written, to ``repository`` (a file of the run's stage), if given."""
-    token = _REPLICA_REPOSITORY.set(repository)
-    try:
-        return run(config, seed=seed, out=None, report=False, progress=False, **kw)
-    finally:
-        _REPLICA_REPOSITORY.reset(token)
+    repository is written, to ``repository`` (a file of the run's stage; the replications'
+    files are combined into the run's by ``_replicate``), if given."""
+    return _run_single(config, seed=seed, out=None, report=False, progress=False, set=None,
+                       replica_repository=repository, **kw)
 
 
 def _run_replications(config, replications: int, *, hours, panels, seed, fidelity, warmup,
