@@ -129,6 +129,24 @@ def test_read_back_equals_the_written_frames(tmp_path):
                                       check_dtype=False)
 
 
+def test_rows_read_are_those_of_the_filtered_table(tmp_path):
+    """``rows={table: (column, values)}`` reads what the whole table holds in those rows, in
+    the same order; an undeclared column is an error naming the table."""
+    log = EventLog()
+    for i in range(300):
+        log.signal(float(i % 97), ("buffer.level", "elevated", "gap")[i % 3], float(i))
+    log.close(100.0)
+    path = write_store(tmp_path / RESULTS_FILE, log.frames(), {"k": 1}, {})
+    whole = read_store(path)[0]["signals"]
+    for values in (("buffer.level",), ("gap", "elevated"), ()):
+        got = read_store(path, tables=["signals"], rows={"signals": ("signal", values)})[0]
+        expected = whole[whole["signal"].isin(values)].reset_index(drop=True)
+        # (no rows: no values to infer the dtypes from, as for an empty table)
+        pd.testing.assert_frame_equal(got["signals"], expected, check_dtype=bool(values))
+    with pytest.raises(ValueError, match="'signals' has no column 'component'"):
+        read_store(path, rows={"signals": ("component", ("x",))})
+
+
 def test_store_of_replications_round_trips(tmp_path):
     """A run with replications: every data table has a replication column first."""
     runs = [_log_frames(3), _log_frames(4)]

@@ -382,15 +382,19 @@ def main_bottleneck(shares: Mapping[str, Mapping[str, float]]) -> str | None:
 
 def station_periods(states: pd.DataFrame, patches: pd.DataFrame | None,
                     active: Mapping[str, Iterable[str]] | None = None,
-                    parts_decide: Iterable[str] | None = None) -> Periods:
+                    parts_decide: Iterable[str] | None = None,
+                    robots: pd.DataFrame | None = None) -> Periods:
     """The active periods of every station: the scanner, fingerprinters and turners from
-    their states, the robots from :func:`robot_states` (named by the robot)."""
+    their states, the robots from :func:`robot_states` (named by the robot; ``robots``: its
+    result for these ``states``, ``patches``, ``active`` and ``parts_decide`` if the caller
+    has it already)."""
     active = ACTIVE_STATES if active is None else active
     own = {k: v for k, v in active.items() if k in STATION_KINDS and k != "robot"}
     parts = [active_periods(states, own)]
     if "robot" in active:
-        parts.append(active_periods(robot_states(states, patches, active, parts_decide),
-                                    {"robot": active["robot"]}))
+        if robots is None:
+            robots = robot_states(states, patches, active, parts_decide)
+        parts.append(active_periods(robots, {"robot": active["robot"]}))
     comp = np.concatenate([p.component for p in parts])
     start = np.concatenate([p.start for p in parts])
     end = np.concatenate([p.end for p in parts])

@@ -41,7 +41,7 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from contextlib import suppress
 from pathlib import Path
 from typing import Any
@@ -91,14 +91,24 @@ RUN_OUTPUTS = (RESULTS_FILE, REPOSITORY_FILE, "parquet", "kpis.json", "report.ht
 TIME_KEYS = ("start", "time", "arrived", "scanned")
 
 
-def _select(con: sqlite3.Connection, table: str) -> pd.DataFrame:
+def _select(con: sqlite3.Connection, table: str,
+            only: tuple[str, Collection[Any]] | None = None) -> pd.DataFrame:
     """A declared table's rows in stored order (with the ``replication`` column if it has
-    one), as pandas reads SQL (numbers coerced)."""
+    one), as pandas reads SQL (numbers coerced); ``only=(column, values)``: just the rows
+    whose ``column`` is one of ``values``."""
     names = RESULTS.table(table).names
     if REPLICATION[0] in columns_of(con, table):
         names = (REPLICATION[0], *names)
     cols = ", ".join(ident(c) for c in names)
-    rows = con.execute(f"SELECT {cols} FROM {ident(table)} ORDER BY rowid").fetchall()
+    where, params = "", ()
+    if only is not None:
+        column, values = only
+        if column not in names:
+            raise ValueError(f"read_store: table {table!r} has no column {column!r}")
+        params = tuple(values)
+        where = f" WHERE {ident(column)} IN ({', '.join('?' * len(params))})"
+    rows = con.execute(f"SELECT {cols} FROM {ident(table)}{where} ORDER BY rowid",
+                       params).fetchall()
     return pd.DataFrame.from_records(rows, columns=list(names), coerce_float=True)
 
 
@@ -211,10 +221,12 @@ def write_store(path: str | os.PathLike, tables: Mapping[str, pd.DataFrame],
         return w.finish(kpis, run)
 
 
-def read_store(path: str | os.PathLike, tables: Iterable[str] | None = None
+def read_store(path: str | os.PathLike, tables: Iterable[str] | None = None,
+               rows: Mapping[str, tuple[str, Collection[Any]]] | None = None
                ) -> tuple[dict[str, pd.DataFrame], dict[str, Any], dict[str, Any]]:
     """Read back ``(tables, kpis, run)`` from a results store (of its data tables only the
-    named ``tables``, if given).
+    named ``tables``, if given; of a table named in ``rows``, ``{table: (column, values)}``,
+    only the rows whose column holds one of the values).
 
     A missing, damaged (not a database, malformed, truncated), incomplete (missing tables or
     columns, a write that did not finish) or foreign file, or one of a newer schema, is a
@@ -224,7 +236,7 @@ def read_store(path: str | os.PathLike, tables: Iterable[str] | None = None
         raise StoreError(f"{path}: no results store here")
     con = connect(path, RESULTS, "read")
     try:
-        return _read(con, path, None if tables is None else set(tables))
+        return _read(con, path, None if tables is None else set(tables), rows or {})
     except sqlite3.DatabaseError as exc:
         why = damage(exc)
         raise StoreCorrupt(f"{path}: the results store is damaged ({why or exc})") from None
@@ -232,7 +244,8 @@ def read_store(path: str | os.PathLike, tables: Iterable[str] | None = None
         con.close()
 
 
-def _read(con: sqlite3.Connection, path: Path, wanted: set[str] | None
+def _read(con: sqlite3.Connection, path: Path, wanted: set[str] | None,
+          rows: Mapping[str, tuple[str, Collection[Any]]]
           ) -> tuple[dict[str, pd.DataFrame], dict[str, Any], dict[str, Any]]:
     have = tables_of(con)
     missing = [t.name for t in RESULTS.tables if t.required and t.name not in have]
@@ -249,7 +262,7 @@ def _read(con: sqlite3.Connection, path: Path, wanted: set[str] | None
             raise StoreError(f"{path}: table {table.name!r} of the results store lacks the "
                              f"columns {', '.join(lacking)}")
         if table.name not in ("kpis", "run") and (wanted is None or table.name in wanted):
-            tables[table.name] = _time_sorted(_select(con, table.name))
+            tables[table.name] = _time_sorted(_select(con, table.name, rows.get(table.name)))
     meta = {}
     for name in ("kpis", "run"):
         values = {}

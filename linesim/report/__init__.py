@@ -34,6 +34,9 @@ SECTIONS = ("plant", "bottleneck", "utilisation", "throughput", "wip", "lead-tim
 
 #: The tables of the results store the report reads.
 REPORT_TABLES = ("panels", "states", "signals", "sides", "patches")
+#: Of those, the rows the report draws where it does not draw all: of the signals, the
+#: buffer level (one row in about 65 of an 8 h shift's signal record).
+REPORT_ROWS = {"signals": ("signal", ("buffer.level",))}
 
 
 def __getattr__(name: str) -> Any:
@@ -88,8 +91,8 @@ def _walk_intervals(tables: Mapping[str, Any]):
     """The sole and shifting intervals of the station-level bottleneck walk."""
     from linesim.record.bottleneck import bottleneck_walk, station_periods
 
-    return bottleneck_walk(station_periods(tables["states"], tables.get("patches"))
-                           ).intervals()
+    return bottleneck_walk(station_periods(tables["states"], tables.get("patches"),
+                                           robots=tables.get("robots"))).intervals()
 
 
 def _report_kpis(kpis: Mapping[str, Any], meta: Mapping[str, Any]
@@ -252,7 +255,7 @@ def write_report(out: str | Path, tables: Mapping[str, Any],
     try:
         kp, layout = _report_kpis(kpis, meta)
         capacity = kp.get("buffer_capacity")
-        first = D.one_replication(tables, 0)
+        first = D.with_robots(D.one_replication(tables, 0))
         nodes, edges = D.plant_nodes(layout, first)
         gantt, panel_ids = H.fig_gantt(first, kp)
         figures = {
@@ -311,7 +314,7 @@ def report_from_store(folder: str | Path) -> Path:
     with OutputStage(folder) as stage:
         job = PngJob(stage.path / "report")
         try:
-            tables, kpis, run = read_store(store, tables=REPORT_TABLES)
+            tables, kpis, run = read_store(store, tables=REPORT_TABLES, rows=REPORT_ROWS)
             job.send(_png_inputs(tables, kpis, run))
             page = write_report(stage.path, tables, kpis, run, pngs=job)
         except KeyError as exc:  # a store that lacks what every complete store has
