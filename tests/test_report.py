@@ -73,18 +73,29 @@ def check_page(path: Path) -> dict:
                                             '.js-plotly-plot .sankey-link')
                           .length, el.querySelectorAll('table.kpi tbody tr').length];
             })""", list(SECTIONS))
+            # charts whose title runs under the tool bar (plotly's mode bar: laid out in
+            # the page, shown while the mouse is over the chart)
+            overlaps = page.evaluate("""() => Array.from(
+                document.querySelectorAll('.js-plotly-plot')).filter(el => {
+                const t = el.querySelector('.gtitle'), m = el.querySelector('.modebar');
+                if (!t || !m) return false;
+                const a = t.getBoundingClientRect(), b = m.getBoundingClientRect();
+                return a.left < b.right && b.left < a.right && a.top < b.bottom &&
+                       b.top < a.bottom;
+            }).map(el => el.id)""")
         finally:
             browser.close()
     own = path.as_uri()
     return {"errors": errors, "drawn": drawn,
             "requests": [u for u in requests if u != own],
-            "sections": {s[0]: s[1:] for s in sections}}
+            "sections": {s[0]: s[1:] for s in sections}, "overlaps": overlaps}
 
 
 def _assert_drawn(res: dict) -> None:
     assert res["errors"] == []
     assert res["requests"] == []
     assert sorted(res["drawn"]) == sorted(CHARTS)
+    assert res["overlaps"] == []
     for sid, (svgs, traces, rows) in res["sections"].items():
         if sid == "kpis":
             assert rows > 20, sid
@@ -264,3 +275,30 @@ def test_replications_must_be_positive():
     with pytest.raises(ValueError, match="replications must be a whole number >= 1"):
         linesim.run("envisaged", replications=0)
     assert main(["run", "--replications", "0"]) == 2
+
+
+def test_bottleneck_note_names_busy_stations_seldom_the_bottleneck():
+    """The note under the bottleneck chart lists the stations busy at least 80 % of the
+    time whose bottleneck share is below 10 %, after the main bottleneck, with their figures;
+    a plant without such a station gets no note."""
+    from linesim.report.interactive import bottleneck_note
+
+    def kp(util, total, mean):
+        return {"utilisation": util,
+                "bottleneck": {"component": "line1.robot2", "stations": {
+                    c: {"total": total[c], "mean_active_period": mean[c]} for c in total}}}
+
+    util = {"line1.robot1": 0.95, "line1.robot2": 0.97, "line2.robot1": 0.90,
+            "line1.turner1": 0.20}
+    total = {"line1.robot1": 0.02, "line1.robot2": 0.60, "line2.robot1": 0.12,
+             "line1.turner1": 0.0}
+    mean = {"line1.robot1": 120.0, "line1.robot2": 2400.0, "line2.robot1": 300.0,
+            "line1.turner1": 5.0}
+    note = bottleneck_note(kp(util, total, mean))
+    assert "line1.robot1" in note and "95.0 %" in note and "120 s" in note
+    assert "line2.robot1" not in note  # 12 % of the time the bottleneck: not seldom
+    assert "line1.turner1" not in note  # not busy
+    assert note.index("line1.robot2 (main bottleneck)") < note.index("line1.robot1<")
+    assert "2,400 s" in note
+    total["line1.robot1"] = 0.15
+    assert bottleneck_note(kp(util, total, mean)) == ""

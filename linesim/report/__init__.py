@@ -287,7 +287,8 @@ def write_report(out: str | Path, tables: Mapping[str, Any],
             figs = [(FIGURES[p.stem][0], p.relative_to(out).as_posix()) for p in job.wait()]
         page = H.page(name, str(layout.get("description", "")), meta_line, figures, anim,
                       panel_ids, H.kpi_tables(kp, meta), figs, kp["window"]["start"],
-                      plotly.offline.get_plotlyjs(), _EXPLAIN)
+                      plotly.offline.get_plotlyjs(), _EXPLAIN,
+                      {"bottleneck": H.bottleneck_note(kp)})
     finally:
         if job is not None:
             job.close()

@@ -54,9 +54,17 @@ def to_js(obj: Any) -> str:
     return json.dumps(obj, default=_default, separators=(",", ":")).replace("</", "<\\/")
 
 
+#: The top margin of every chart [px]: the tool bar (plotly's mode bar, at the top right
+#: while the mouse is over the chart) has the upper row of it, the title the lower
+#: (``_TITLE_PAD`` below the top), so that a long title never runs under the tool bar.
+_TOP_MARGIN = 80
+_TITLE_PAD = 34
+
+
 def _layout(title: str, **kw: Any) -> dict[str, Any]:
-    base = {"title": {"text": title, "x": 0.01, "xanchor": "left"}, "font": _FONT,
-            "margin": {"l": 60, "r": 20, "t": 50, "b": 50}, "template": None,
+    base = {"title": {"text": title, "x": 0.01, "xanchor": "left", "yref": "container",
+                      "y": 1.0, "yanchor": "top", "pad": {"t": _TITLE_PAD}}, "font": _FONT,
+            "margin": {"l": 60, "r": 20, "t": _TOP_MARGIN, "b": 50}, "template": None,
             "plot_bgcolor": "#ffffff", "paper_bgcolor": "#ffffff",
             "legend": {"orientation": "h", "y": -0.18}}
     base.update(kw)
@@ -164,7 +172,7 @@ def fig_plant(nodes: list[D.Node], edges: list[tuple[str, str]], kpis: Mapping[s
         xaxis={"visible": False, "range": [min(xs) - 0.6, max(xs) + 0.6]},
         yaxis={"visible": False, "range": [min(ys) - 0.7, max(ys) + 0.7]},
         annotations=annotations, height=max(320, 130 * (max(ys) - min(ys) + 1.4)),
-        hovermode="closest", margin={"l": 10, "r": 10, "t": 50, "b": 10})}
+        hovermode="closest", margin={"l": 10, "r": 10, "t": _TOP_MARGIN, "b": 10})}
 
 
 def fig_bottleneck(kpis: Mapping[str, Any]) -> dict[str, Any]:
@@ -471,7 +479,7 @@ def animation(tables: Mapping[str, pd.DataFrame], nodes: list[D.Node],
             yaxis={"visible": False, "range": [min(n.y for n in nodes) - 0.8,
                                                max(n.y for n in nodes) + 0.8]},
             height=max(320, 120 * (max(n.y for n in nodes) - min(n.y for n in nodes) + 1.6)),
-            margin={"l": 10, "r": 10, "t": 50, "b": 10}, hovermode="closest")}
+            margin={"l": 10, "r": 10, "t": _TOP_MARGIN, "b": 10}, hovermode="closest")}
     payload = {
         "end": anim["end"], "panels": anim["panels"],
         "nodes": [[n.x, n.y] for n in nodes],
@@ -628,14 +636,58 @@ figure { display: inline-block; margin: 0.4em; } figure img { max-width: 540px;
 """
 
 
+#: A station is called busy but seldom the bottleneck in the report's note when its
+#: utilisation after warm-up is at least ``BUSY_NOTE[0]`` and its share of time as sole or
+#: shifting bottleneck below ``BUSY_NOTE[1]``.
+BUSY_NOTE = (0.8, 0.10)
+
+
+def bottleneck_note(kpis: Mapping[str, Any]) -> str:
+    """HTML: why a station that is busy nearly all the time can have a small bottleneck
+    share (the active-period method ranks by the length of the uninterrupted active
+    period, not by utilisation), with the figures of those stations and of the main
+    bottleneck; empty if no station is busy and seldom the bottleneck."""
+    b = kpis.get("bottleneck") or {}
+    stations, util = b.get("stations") or {}, kpis.get("utilisation") or {}
+    main = b.get("component")
+    busy_lo, share_hi = BUSY_NOTE
+    seldom = [c for c, v in stations.items() if c != main and c in util
+              and util[c] >= busy_lo and v.get("total", 0.0) < share_hi]
+    if not seldom:
+        return ""
+
+    def row(c: str) -> str:
+        v = stations[c]
+        mean = v.get("mean_active_period")
+        return (f"<tr><td>{html.escape(c)}{' (main bottleneck)' if c == main else ''}</td>"
+                f"<td>{_pct(util.get(c, float('nan')))}</td>"
+                f"<td>{'–' if mean is None else f'{mean:,.0f} s'}</td>"
+                f"<td>{_pct(v.get('total', 0.0))}</td></tr>")
+
+    order = ([main] if main in stations else []) + sorted(seldom, key=lambda c: -util[c])
+    return ("<p class='meta'>Busy is not the same as bottleneck. These stations are busy "
+            f"at least {busy_lo:.0%} of the time after the warm-up and yet the bottleneck "
+            f"less than {share_hi:.0%} of it: the method ranks the stations at each instant "
+            "by the length of the uninterrupted active period each is in, so a station "
+            "whose busy time is cut into shorter periods (starved or blocked between them) "
+            "yields the instant to one whose period is longer; stations of parallel lines "
+            "that are all nearly always busy share the time between them. The mean active "
+            "period tells them apart.</p><table class='kpi'><tr><th>station</th>"
+            "<th>utilisation</th><th>mean active period</th><th>bottleneck (sole + "
+            "shifting)</th></tr>" + "".join(row(c) for c in order) + "</table>")
+
+
 def page(name: str, description: str, meta_line: str, figures: Mapping[str, Any],
          anim: Mapping[str, Any] | None, panels: list[str], kpi_html: str,
          pngs: list[tuple[str, str]], start: float, plotly_js: str,
-         explain: Mapping[str, str]) -> str:
-    """The whole HTML page."""
+         explain: Mapping[str, str], notes: Mapping[str, str] | None = None) -> str:
+    """The whole HTML page (``notes``: HTML below a section's charts, by section id)."""
+    notes = notes or {}
+
     def sec(sid: str, title: str, body: str) -> str:
         return (f'<section id="{sid}"><h2>{html.escape(title)}</h2>'
-                f"<p class='meta'>{explain.get(sid, '')}</p>{body}</section>")
+                f"<p class='meta'>{explain.get(sid, '')}</p>{body}{notes.get(sid, '')}"
+                "</section>")
 
     def chart(cid: str) -> str:
         return f'<div class="chart" id="chart-{cid}"></div>'
