@@ -10,11 +10,15 @@ import argparse
 import math
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from importlib import import_module
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from linesim import __version__
-from linesim.config.ranges import Range, field_range
+
+if TYPE_CHECKING:
+    from linesim.config.ranges import Range
 
 #: The most worker processes of a local Dask cluster: four per core (each simulates one run
 #: and holds its tables; more only compete for the cores and the memory).
@@ -41,10 +45,67 @@ def _number_flag(kind: type, allowed: Range, unit: str = "") -> Callable[[str], 
     return parse
 
 
-def _field_flag(model: type, field: str, kind: type = float) -> Callable[[str], float | int]:
+def _lazy_flag(kind: type, bounds: Callable[[], tuple[Range, str]]
+               ) -> Callable[[str], float | int]:
+    """:func:`_number_flag` with its range and unit from ``bounds()``, called when the flag
+    is first given: building the parser imports no config model (``linesim report`` and
+    ``--help`` need none), a flag's check reads its range from them."""
+    check: Callable[[str], float | int] | None = None
+
+    def parse(text: str) -> float | int:
+        nonlocal check
+        if check is None:
+            check = _number_flag(kind, *bounds())
+        return check(text)
+
+    return parse
+
+
+def _field_flag(model: str, field: str, kind: type = float) -> Callable[[str], float | int]:
     """An argparse ``type`` checking a flag against the config field it sets (the range and
-    unit are the field's, so flag and layout file accept the same values)."""
-    return _number_flag(kind, *field_range(model, (field,)))
+    unit are the field's, so flag and layout file accept the same values); ``model``: the
+    model by its module and name in :mod:`linesim.config` (``"plant.HorizonConfig"``)."""
+    def bounds() -> tuple[Range, str]:
+        from linesim.config.ranges import field_range
+
+        module, _, name = model.rpartition(".")
+        return field_range(getattr(import_module(f"linesim.config.{module}"), name), (field,))
+
+    return _lazy_flag(kind, bounds)
+
+
+def _count_flag(high: int | None = None) -> Callable[[str], float | int]:
+    """An argparse ``type``: a whole number >= 1 (and <= ``high``)."""
+    def bounds() -> tuple[Range, str]:
+        from linesim.config.ranges import Range
+
+        return Range(1, True, high), ""
+
+    return _lazy_flag(int, bounds)
+
+
+class _Choices:
+    """An argparse ``choices`` read from a constant of :mod:`linesim.config` when first
+    used (checking a value, printing the help), not when the parser is built."""
+
+    def __init__(self, module: str, name: str) -> None:
+        self._where = (module, name)
+        self._values: tuple[Any, ...] | None = None
+
+    def _get(self) -> tuple[Any, ...]:
+        if self._values is None:
+            module, name = self._where
+            self._values = tuple(getattr(import_module(f"linesim.config.{module}"), name))
+        return self._values
+
+    def __contains__(self, value: object) -> bool:
+        return value in self._get()
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
 
 
 def _error(cmd: str, exc: Exception, sets: Sequence[str]) -> str:
@@ -270,25 +331,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"linesim {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    from linesim.config.control import FIDELITIES
-    from linesim.config.plant import HorizonConfig, PlantLayout
-    from linesim.config.study import StudyConfig
-
     p_run = sub.add_parser("run", help="simulate a plant layout (YAML) and write its results")
     p_run.add_argument("config", nargs="?", default=None,
                        help="layout file or shipped layout name (default: envisaged)")
     g = p_run.add_mutually_exclusive_group()
-    g.add_argument("--hours", type=_field_flag(HorizonConfig, "hours"),
+    g.add_argument("--hours", type=_field_flag("plant.HorizonConfig", "hours"),
                    help="simulated hours (default: the layout's)")
-    g.add_argument("--panels", type=_field_flag(HorizonConfig, "panels", int),
+    g.add_argument("--panels", type=_field_flag("plant.HorizonConfig", "panels", int),
                    help="stop after this many panels have left")
-    p_run.add_argument("--seed", type=_field_flag(PlantLayout, "seed", int),
+    p_run.add_argument("--seed", type=_field_flag("plant.PlantLayout", "seed", int),
                        help="random seed (default: the layout's)")
-    p_run.add_argument("--fidelity", choices=FIDELITIES)
-    p_run.add_argument("--warmup", type=_field_flag(HorizonConfig, "warmup"),
+    p_run.add_argument("--fidelity", choices=_Choices("control", "FIDELITIES"),
+                       metavar="FIDELITY",  # (argparse would list the choices when built)
+                       help="positioning fidelity, one of %(choices)s (default: the layout's)")
+    p_run.add_argument("--warmup", type=_field_flag("plant.HorizonConfig", "warmup"),
                        help="warm-up hours excluded from the KPIs")
     p_run.add_argument("--out", default="out", help="output folder (default: ./out)")
-    p_run.add_argument("--replications", type=_field_flag(StudyConfig, "replications", int),
+    p_run.add_argument("--replications", type=_field_flag("study.StudyConfig", "replications", int),
                        default=1, metavar="N",
                        help="independent replications (SeedSequence seeds, in parallel "
                             "processes): mean KPIs with 95 %% intervals (default: 1)")
@@ -318,8 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_sw.add_argument("--scheduler", default=None,
                       help="address of an existing Dask scheduler (default: a local cluster)")
     p_sw.add_argument("--workers", default=None,
-                      type=_number_flag(int, Range(1, True,
-                                                   MAX_WORKERS_PER_CORE * (os.cpu_count() or 1))),
+                      type=_count_flag(MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)),
                       help="worker processes of the local cluster (default: cores)")
     p_sw.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     p_sw.add_argument("--keep-runs", action="store_true",
@@ -344,10 +402,10 @@ def build_parser() -> argparse.ArgumentParser:
     p_cal.add_argument("targets", help="targets CSV: target,statistic,measured,tolerance[,...]")
     p_cal.add_argument("--fit", action="append", required=True, metavar="PATH=LO:HI[:START]",
                        help="a parameter to fit by its layout path, with bounds (repeatable)")
-    p_cal.add_argument("--seeds", type=_field_flag(PlantLayout, "seed", int), nargs="+",
+    p_cal.add_argument("--seeds", type=_field_flag("plant.PlantLayout", "seed", int), nargs="+",
                        help="common random numbers: the "
                        "seeds of every evaluation (default: the layout's seed)")
-    p_cal.add_argument("--max-evaluations", type=_number_flag(int, Range(1, True)),
+    p_cal.add_argument("--max-evaluations", type=_count_flag(),
                        default=60,
                        help="least-squares evaluations at most (default 60)")
     p_cal.add_argument("--out", help="write the calibrated layout (YAML) here")

@@ -25,3 +25,19 @@ def test_module_entry_point():
     res = subprocess.run([sys.executable, "-m", "linesim", "--version"], capture_output=True,
                          text=True, check=True)
     assert "linesim" in res.stdout
+
+
+def test_parser_imports_no_config_model():
+    """The command line is built without the layout models (pydantic): ``linesim report``
+    and ``--help`` do not pay for them; a number flag or --fidelity reads its range or
+    choices from them when given (checked by the bad-flag cases)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, linesim.cli as c; p = c.build_parser(); "
+            "a = p.parse_args(['report', 'somewhere']); "
+            "print(sorted(m for m in sys.modules if m.startswith(('linesim.config', "
+            "'pydantic'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"
