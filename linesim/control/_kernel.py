@@ -43,6 +43,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from linesim.config.control import ControllerParams
 from linesim.control._camera import (
     CAMERA,
     camera_deliver,
@@ -58,7 +59,7 @@ from linesim.control._controller import (
     slave_inputs,
     velocity_pi,
 )
-from linesim.control._params import TRACE_COLUMNS
+from linesim.control._params import TRACE_COLUMNS, literal_code
 from linesim.control._plant import (
     actuator_lag,
     karnopp,
@@ -92,6 +93,8 @@ MODE_EMPTY2 = 4
 SETTLE_EPS = 1e-12
 #: Margin [s] by which a camera sample counts as taken after the trajectory ended (6.4).
 TAKEN_EPS = 1e-9
+#: ``ControllerParams.update_rule`` of Algorithm 6 as the thesis states it (its record code).
+RULE_REFRESH = literal_code(ControllerParams, "update_rule", "refresh")
 
 
 @njit(cache=True)
@@ -277,6 +280,8 @@ def run_action(settings, action, record: bool, trace, result) -> int:
     sv_steps = max(int(np.floor(cam.sample_time / ts + 0.5)), 1)
     dv_steps = int(np.floor(cam.delay / ts + 0.5))
     camera_start(cs, int(np.floor(a.camera_phase / ts + 0.5)))
+    refresh = ctl.update_rule == RULE_REFRESH
+    xp_prev = quantise(x_start, cam.resolution)  # the panel at the set-point change (line 3)
 
     updates = 0
     peak_m = 0.0
@@ -316,7 +321,17 @@ def run_action(settings, action, record: bool, trace, result) -> int:
                 # corrected end point: the belt has to go e_x further than the panel must
                 # (the sign of Algorithm 6 line 9 read physically, see positioning.py)
                 new_target = x_goal + e_x
-                if abs(new_target - tr_x.target) > ctl.update_deadband:
+                on_target = camera_confirms(taken, tr_x.t0 + tr_x.duration, xp_meas, x_goal,
+                                            tol, cam.resolution)
+                replan = abs(new_target - tr_x.target) > ctl.update_deadband
+                if refresh:
+                    # Algorithm 6, line 6: every new position of a moving panel re-plans
+                    # (4.2.2: "whenever there is a new absolute position"), unless it shows
+                    # the action positioned (6.4: Figure 6.8's third sample)
+                    moved = abs(xp_meas - xp_prev) > 0.5 * cam.resolution
+                    replan = not on_target and (moved or replan)
+                xp_prev = xp_meas
+                if replan:
                     x_confirmed = False
                     # line 8: smooth continuation from the reference's current state
                     if trajectory_replan(tr_x, t, xt, vt, at, new_target, lim_x.v_max,
@@ -327,8 +342,7 @@ def run_action(settings, action, record: bool, trace, result) -> int:
                     upd = 1.0
                     positioned = False
                 else:
-                    x_confirmed = camera_confirms(taken, tr_x.t0 + tr_x.duration, xp_meas,
-                                                  x_goal, tol, cam.resolution)
+                    x_confirmed = on_target
         if not cam_on or not visible:
             x_confirmed = encoder_confirms(x_done, xr_meas, tr_x.target, vq, tol,
                                            act.rest_velocity)
