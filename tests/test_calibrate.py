@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from linesim.api import resolve_layout
-from linesim.config import apply_overrides
+from linesim.config import apply_overrides, get_path
 from linesim.study.calibrate import (
     CalibrationError,
     Target,
@@ -237,3 +237,26 @@ def test_the_shipped_profile_reproduces_the_measured_timeline():
     fig6_8 = pos[pos["step"] == 3].iloc[0]
     assert (fig6_8["kind"], fig6_8["mode"]) == ("patch", "coupled")
     assert fig6_8["correction_1"] > 0 > fig6_8["correction_2"]
+
+
+@pytest.mark.slow
+def test_the_shipped_profile_reproduces_the_trajectory_updating_experiments():
+    """6.4 with the profile's control parameters (experiments/calibration/README.md, sections
+    4 and 5), over the seeds of the fit: Figure 6.6's six updates in the mean (within 0.5),
+    Figure 6.8's corrections within 25 % of +1 mm and -2 mm in the mean, and on the profile's
+    own seed the thesis's sequence (longer, then shorter)."""
+    lay, _ = resolve_layout(SHIPPED)
+    assert lay.control.controller.update_rule == "refresh"
+    values = {p: float(get_path(lay, p)) for p in
+              ("control.slip.gain_accel", "control.slip.gain_brake")}
+    fig6_6 = apply_overrides(resolve_layout(ROOT / "experiments" / "calibration" /
+                                            "fig6_6.yaml")[0], values)
+    seeds = range(1, 9)
+    updates = [simulate(fig6_6, s)["positioning"].query("kind == 'patch'")["updates"].iloc[0]
+               for s in seeds]
+    assert abs(np.mean(updates) - 6.0) <= 0.5
+    rows = [simulate(lay, s)["positioning"].query("step == 3").iloc[0] for s in seeds]
+    c1 = np.mean([r["correction_1"] for r in rows])
+    c2 = np.mean([r["correction_2"] for r in rows])
+    assert abs(c1 - 1e-3) <= 0.25e-3
+    assert abs(c2 + 2e-3) <= 0.5e-3

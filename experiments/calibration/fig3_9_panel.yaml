@@ -11,11 +11,15 @@
 #   - Figure 6.8 is the coupled move of this panel from x = 0.434 m to x = 0.634 m (6.4);
 #   - Handover Position 2 at x = 1.642 m copies y = 0.443 m from the last coupled patch (5.1).
 # One patch for XY-Table 1 alone, eight coupled, three for XY-Table 2 alone.
+# Trajectory updating as Algorithm 6 has it (4.2.2, line 6): every new camera position of a
+# moving panel re-plans, unless it shows the action positioned (6.4, Figure 6.8's third sample).
 kind: robot
 description: "Figure 3.9 panel (12 patches, handovers 0.375 m and 1.642 m), dynamic positioning"
 x_ho: 0.375
 seed: 5
 fidelity: dynamic
+control:
+  controller: {update_rule: refresh}
 panels:
   - id: fig3_9
     length: 2.017

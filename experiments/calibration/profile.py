@@ -25,7 +25,7 @@ HERE = Path(__file__).parent
 ROOT = HERE.parents[1]
 #: The parameters calibrated in configs/fig6_4.yaml (experiments/calibration/README.md).
 FITTED = ("robot.t_patch", "robot.t_controller_on", "control.slip.gain_accel",
-          "control.slip.gain_brake", "control.controller.update_deadband")
+          "control.slip.gain_brake")
 
 
 def _cell(v: np.ndarray, scale: float) -> str:

@@ -2,7 +2,11 @@
 
 Runs a robot scenario (default: the Figure 3.9 panel at the design values) for each seed and
 prints the breakdown of ``linesim.study.calibrate.handover_breakdown``: per part its count and
-total, the interval itself, and the mean over the seeds.
+total, the interval itself, and the mean over the seeds; then the two handovers on linesim's
+clock (from the panel's arrival at Conveyor 1's end) and on the clock of Figure 6.4's
+interferometer record, which starts when the panel first interrupts Light Barrier 13 (6: "the
+position of the interferometer is reset" then; 5.2.2: LB13 is interrupted T_z before
+XY-Table 1 is elevated).
 
 Run: PYTHONPATH=$PWD python experiments/calibration/timeline.py [LAYOUT] [--seeds 5 1 2 ...]
 """
@@ -29,8 +33,11 @@ def main() -> None:
     layout, source = resolve_layout(args.layout)
     seeds = args.seeds or [layout.seed]
     totals = []
+    clocks = []
     for k, seed in enumerate(seeds):
-        b = handover_breakdown(simulate(layout, seed))
+        tables = simulate(layout, seed)
+        b = handover_breakdown(tables)
+        clocks.append(_handovers(tables, layout.robot.t_lift))
         parts = b.groupby(["step", "part"], sort=False)["seconds"].agg(["count", "sum"])
         totals.append(b["seconds"].sum())
         if k == 0:
@@ -42,6 +49,22 @@ def main() -> None:
         s = pd.Series(totals)
         print(f"over seeds {seeds}: {s.mean():.2f} s mean, {s.std(ddof=1):.2f} s standard "
               f"deviation, {s.min():.2f}-{s.max():.2f} s")
+    c = pd.DataFrame(clocks, index=pd.Index(seeds, name="seed"))
+    print("\nhandovers [s]: linesim's clock (arrival) and Figure 6.4's (LB13 interrupted)")
+    with pd.option_context("display.width", 120, "display.precision", 2):
+        print(c.to_string())
+    if len(seeds) > 1:
+        print("mean " + ", ".join(f"{k} {v:.2f}" for k, v in c.mean().items()))
+
+
+def _handovers(tables: dict, t_lift: float) -> dict[str, float]:
+    """Ends of the Handover Position 1 and 2 actions from the arrival and from LB13."""
+    pos, sig = tables["positioning"], tables["signals"]
+    end = (pos["start"] + pos["duration"]).groupby(pos["kind"]).min()
+    elevated = sig[(sig["signal"] == "robot.table1.elv") & (sig["value"] == 1.0)]["time"].min()
+    lb13 = elevated - t_lift  # the Feed-In State elevates XY-Table 1 on LB13 (5.1)
+    return {"LB13": lb13, "HO1": end["ho1"], "HO2": end["ho2"],
+            "HO1 from LB13": end["ho1"] - lb13, "HO2 from LB13": end["ho2"] - lb13}
 
 
 if __name__ == "__main__":

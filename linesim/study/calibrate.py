@@ -280,7 +280,8 @@ def simulate(layout: Layout, seed: int, *, traces: bool = False) -> dict[str, An
     point at each trajectory update, Algorithm 6 [m]; NaN where there was none) and
     ``end_offset`` (the last end point minus the target [m]; dynamic fidelity only).
     With ``traces``, ``tables["traces"]`` holds each action's 1 ms trace (dynamic fidelity;
-    None otherwise), in the order of the ``positioning`` rows.
+    None otherwise) and ``tables["results"]`` its
+    :class:`~linesim.control.PositioningResult`, in the order of the ``positioning`` rows.
     """
     if isinstance(layout, RobotScenario):
         return _simulate_robot(layout, seed, traces)
@@ -295,7 +296,7 @@ def _simulate_robot(scenario: RobotScenario, seed: int, keep: bool) -> dict[str,
     from linesim.plant import run_robot_scenario
 
     calls: list[dict[str, Any]] = []
-    kept: list[pd.DataFrame | None] = []
+    kept: list[Any] = []
     # the scenario's control parameters, as run_robot_scenario gives its own positioner
     control = ControlParams(**dict(scenario.control), limits=scenario.limits)
 
@@ -316,7 +317,7 @@ def _simulate_robot(scenario: RobotScenario, seed: int, keep: bool) -> dict[str,
             rec["end_offset"] = float(ends[-1] - ends[0])
         calls.append(rec)
         if keep:
-            kept.append(res.trace)
+            kept.append(res)
         return res
 
     run = run_robot_scenario(scenario, seed=seed, positioner=recording)
@@ -331,7 +332,8 @@ def _simulate_robot(scenario: RobotScenario, seed: int, keep: bool) -> dict[str,
     tables["positioning"] = pd.concat(
         [pos, extra.drop(columns=["result_duration", "positioned_time"])], axis=1)
     if keep:
-        tables["traces"] = kept
+        tables["traces"] = [r.trace for r in kept]
+        tables["results"] = kept
     return tables
 
 
