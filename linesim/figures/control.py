@@ -3,7 +3,10 @@
 Figure 6.1 (friction characteristic), 6.2 / 6.3 (coupled positioning in x and y), 6.6 /
 6.7 (trajectory updating at half clamping pressure) and 6.8 (final approach with
 T_dv = 0.1 s), with the quantities the thesis plots.  The experiment settings are the
-thesis's where it states them (captions and 6.2-6.4); the rest are stated below.
+thesis's where it states them (captions and 6.2-6.4); the rest are stated below.  The
+trajectory-updating experiments of 6.4 were measured at the prototype, so Figures 6.6-6.8
+run with the control parameters of the prototype as measured (the shipped ``fig6_4.yaml``:
+the calibrated slip gains and Algorithm 6's update rule, experiments/calibration).
 """
 
 from __future__ import annotations
@@ -189,11 +192,30 @@ def _pieces(d: pd.DataFrame, start: float, goal: float, params: ControlParams):
     return pieces
 
 
+def _prototype_scenario():
+    """The shipped robot scenario of the prototype as measured (``fig6_4.yaml``)."""
+    from linesim.api import resolve_layout
+    from linesim.figures.production import fig6_4_layout_path
+
+    return resolve_layout(fig6_4_layout_path())[0]
+
+
+def prototype_control(**sections: dict) -> ControlParams:
+    """The control parameters of the prototype as measured, with ``sections`` set on top
+    (e.g. ``slip={"clamping_pressure": 0.5}``)."""
+    scenario = _prototype_scenario()
+    d = scenario.control.model_dump()
+    for name, values in sections.items():
+        d[name] = {**d[name], **values}
+    return ControlParams(**d, limits=scenario.limits.model_dump())
+
+
 def updating_experiment_1():
     """6.4, experiment 1: 3 m, 20 kg panel over 0.9 m at half clamping pressure, the
     current panel position used (T_dv = 0 s); table 1 from x = -0.25 m (assumed); the
-    nominal slip law (no per-action variation, ``rng=None``)."""
-    params = ControlParams(slip={"clamping_pressure": 0.5}, camera={"delay": 0.0})
+    prototype's control parameters with the nominal slip law (no per-action variation,
+    ``rng=None``: the camera's first sample at the start of the move)."""
+    params = prototype_control(slip={"clamping_pressure": 0.5}, camera={"delay": 0.0})
     start, goal = -0.25, 0.65
     r = simulate_positioning("table1", (start, 0.2), (goal, 0.2), panel_mass=20.0,
                              panel_length=3.0, params=params, rng=None,
@@ -258,14 +280,14 @@ def fig6_7(out: Path) -> list[Path]:
         ax.plot(t0 + tt, tr.sample(tt)[0] * 1e3, ls="--", lw=1.2,
                 label=rf"$x_{{t,{n0 + j}}}$")
         ax.axvline(t0, color="r", lw=0.6, ls=":")
-        ax.text(t0, goal * 1e3 + 4.3, rf"$t_{{u,{n0 + j}}}$", color="r", fontsize=8)
+        ax.text(t0, goal * 1e3 + 7.3, rf"$t_{{u,{n0 + j}}}$", color="r", fontsize=8)
         ax.axvline(t0 + tr.duration, color="0.4", lw=0.6, ls=":")
-        ax.text(t0 + tr.duration, goal * 1e3 - 4.8, rf"$t_{{e,{n0 + j}}}$", fontsize=8)
+        ax.text(t0 + tr.duration, goal * 1e3 - 7.8, rf"$t_{{e,{n0 + j}}}$", fontsize=8)
     ax.plot(z.t, z.x_r1 * 1e3, "C0", lw=1, label=r"$x_{r,1}$")
     ax.plot(z.t, z.x_p * 1e3, "C3", lw=1, label=r"$x_{p,1}$")
     for s in (1, -1):
         ax.axhline((goal + s * params.action.tolerance) * 1e3, color="k", lw=1.2)
-    ax.set_ylim(goal * 1e3 - 5, goal * 1e3 + 5)
+    ax.set_ylim(goal * 1e3 - 8, goal * 1e3 + 8)  # the last end point is up to 6 mm short
     ax.set_xlim(t_from, z.t.iloc[-1])
     ax.set_xlabel("t [s]")
     ax.set_ylabel("x [mm]")
@@ -276,15 +298,21 @@ def fig6_7(out: Path) -> list[Path]:
 
 
 def updating_experiment_2():
-    """6.4, experiment 2: production scenario, 100 % clamping pressure, 2 m panel (10 kg),
-    T_dv = 0.1 s, final approach 0.434 -> 0.634 m (coupled: beyond the handover 0.375 m);
-    the nominal slip law (``rng=None``)."""
-    params = ControlParams()
+    """6.4, experiment 2: "the exact production scenario", the coupled move 0.434 ->
+    0.634 m of the Figure 3.9 panel (100 % clamping pressure, 2 m, 10 kg, T_dv = 0.1 s)
+    as the prototype as measured processes that panel (``fig6_4.yaml``, its own seed: the
+    per-action draws of slip, friction and the camera's clock phase of that run)."""
+    from linesim.study.calibrate import simulate
+
+    scenario = _prototype_scenario()
+    tables = simulate(scenario, scenario.seed, traces=True)
+    pos = tables["positioning"].reset_index(drop=True)
     start, goal = 0.434, 0.634
-    r = simulate_positioning("coupled", (start, 0.141), (goal, 0.141), panel_mass=10.0,
-                             panel_length=2.0, params=params, rng=None,
-                             record=True)
-    return r, params, start, goal
+    i = int(np.flatnonzero(np.isclose(pos["step"], 3))[0])
+    r = tables["results"][i]
+    if abs(r.trace["x_t"].iloc[0] - start) > 1e-3:  # pragma: no cover - layout changed
+        raise RuntimeError(f"step 3 of {scenario.description!r} does not start at {start} m")
+    return r, prototype_control(), start, goal
 
 
 @figure("fig6_8", "Trajectory updating, final approach with T_dv = 0.1 s (Figure 6.8)")
