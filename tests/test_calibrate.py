@@ -260,3 +260,20 @@ def test_the_shipped_profile_reproduces_the_trajectory_updating_experiments():
     c2 = np.mean([r["correction_2"] for r in rows])
     assert abs(c1 - 1e-3) <= 0.25e-3
     assert abs(c2 + 2e-3) <= 0.5e-3
+
+
+def test_lb13_is_where_figure_6_4_clock_starts_and_does_not_move_with_t_z():
+    """The panel interrupts LB13 before XY-Table 1 elevates (5.1): a longer T_z delays the
+    first positioning action but not the LB13 instant, which comes after LB11 and T_c."""
+    from linesim.study.calibrate import lb13_time
+
+    base = _kinematic_panel()
+    slow = apply_overrides(base, {"robot.t_lift": 1.7})
+    a, b = simulate(base, 1), simulate(slow, 1)
+    ta, tb = lb13_time(a, base.robot.t_lift), lb13_time(b, 1.7)
+    assert ta == pytest.approx(tb, abs=1e-9)
+    feed_in = a["events"].query("event == 'feed_in'")["time"].min()
+    assert ta >= feed_in + base.robot.t_clamp - 1e-9
+    first = [t["positioning"]["start"].min() for t in (a, b)]
+    assert first[0] == pytest.approx(ta + base.robot.t_lift, abs=1e-9)
+    assert first[1] == pytest.approx(tb + 1.7, abs=1e-9)

@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from linesim.api import resolve_layout
-from linesim.study.calibrate import handover_breakdown, simulate
+from linesim.study.calibrate import handover_breakdown, lb13_time, simulate
 
 HERE = Path(__file__).parent
 
@@ -59,10 +59,9 @@ def main() -> None:
 
 def _handovers(tables: dict, t_lift: float) -> dict[str, float]:
     """Ends of the Handover Position 1 and 2 actions from the arrival and from LB13."""
-    pos, sig = tables["positioning"], tables["signals"]
+    pos = tables["positioning"]
     end = (pos["start"] + pos["duration"]).groupby(pos["kind"]).min()
-    elevated = sig[(sig["signal"] == "robot.table1.elv") & (sig["value"] == 1.0)]["time"].min()
-    lb13 = elevated - t_lift  # the Feed-In State elevates XY-Table 1 on LB13 (5.1)
+    lb13 = lb13_time(tables, t_lift)
     return {"LB13": lb13, "HO1": end["ho1"], "HO2": end["ho2"],
             "HO1 from LB13": end["ho1"] - lb13, "HO2 from LB13": end["ho2"] - lb13}
 

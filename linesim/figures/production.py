@@ -51,6 +51,7 @@ class PanelRun:
     n_patches: int
     params: ControlParams
     description: str = ""
+    lb13: float = 0.0  # [s] the panel interrupts LB13: Figure 6.4's record of x_p,1 starts (6)
 
 
 def fig6_4_layout_path() -> Path:
@@ -64,7 +65,7 @@ def panel_run(layout: str | None = None, seed: int | None = None) -> PanelRun:
     """Process the panel of a robot scenario (default: the shipped ``fig6_4.yaml``) with its
     positioning fidelity (dynamic for the figures); record XY-Table 1 on a 1 ms grid."""
     from linesim.api import resolve_layout
-    from linesim.study.calibrate import simulate
+    from linesim.study.calibrate import lb13_time, simulate
 
     scenario = resolve_layout(layout or fig6_4_layout_path())[0]
     tables = simulate(scenario, scenario.seed if seed is None else seed, traces=True)
@@ -111,7 +112,8 @@ def panel_run(layout: str | None = None, seed: int | None = None) -> PanelRun:
     df.loc[df["t"] > ho_end["ho2"], ["x_t", "x_p"]] = 0.0
     n_patches = int((pos["kind"] == "patch").sum())
     return PanelRun(df, actions, float(ho_end["ho1"]), float(ho_end["ho2"]), n_patches,
-                    params, str(getattr(scenario, "description", "")))
+                    params, str(getattr(scenario, "description", "")),
+                    lb13_time(tables, scenario.robot.t_lift))
 
 
 def _zoom_actions(actions: pd.DataFrame, axis: str, n: int) -> list[int]:
@@ -164,10 +166,13 @@ def _figure(run: PanelRun, axis: str) -> plt.Figure:
     ax2.set_ylabel(labels[4])
     ax2.set_xlabel("t [s]")
     if axis == "x":
-        for when, text in ((run.handover1, f"Handover Position 1\n{run.handover1:.1f} s "
-                            "(thesis: coupled\ntransition at about 10 s)"),
-                           (run.handover2, f"Handover Position 2\n{run.handover2:.1f} s "
-                            "(thesis: about 63 s);\nXY-Table 2 alone")):
+        # the thesis's clock starts when the panel interrupts LB13 (its interferometer
+        # record, 6); linesim's at the panel's arrival
+        h1, h2 = run.handover1 - run.lb13, run.handover2 - run.lb13
+        for when, text in ((run.handover1, f"Handover Position 1\n{run.handover1:.1f} s, "
+                            f"{h1:.1f} s from LB13\n(thesis: coupled transition\nat about 10 s)"),
+                           (run.handover2, f"Handover Position 2\n{run.handover2:.1f} s, "
+                            f"{h2:.1f} s from LB13\n(thesis: about 63 s);\nXY-Table 2 alone")):
             ax0.axvline(when, color="grey", lw=0.8, ls=":")
             ax0.annotate(text, (when, 0.75), fontsize=7, color="grey", xytext=(4, 0),
                          textcoords="offset points")

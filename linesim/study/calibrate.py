@@ -71,6 +71,7 @@ __all__ = [
     "evaluate",
     "format_report",
     "handover_breakdown",
+    "lb13_time",
     "parse_parameter",
     "read_targets",
     "simulate",
@@ -724,6 +725,20 @@ def write_calibrated_layout(res: CalibrationResult, out: str | Path, *,
 
 
 # ---------------------------------------------------------------------- the timeline
+
+
+def lb13_time(tables: Mapping[str, Any], t_lift: float) -> float:
+    """When the first panel interrupts Light Barrier 13 [s]: the Feed-In State elevates XY-Table 1
+    there (5.1: elevating "takes T_z seconds, as can be inferred from the time delay between
+    lb_13 = 1 and elv_1 = 1"), so ``t_lift`` before the first ``elv`` signal of XY-Table 1
+    (the first panel: XY-Table 2 is idle, nothing delays the elevation).  Figure 6.4's record of
+    the interferometer x_p,1 starts there (6: "As soon as the panel to be tracked interrupts
+    Light Barrier 13 ... the position of the interferometer is reset")."""
+    sig = tables["signals"]
+    up = sig[(sig["signal"] == "robot.table1.elv") & (sig["value"] == 1.0)]["time"]
+    if up.empty:
+        raise CalibrationError("the run has no elevation of XY-Table 1 (no panel was fed in)")
+    return float(up.min()) - t_lift
 
 
 def handover_breakdown(tables: Mapping[str, Any], panel: str | None = None) -> pd.DataFrame:
