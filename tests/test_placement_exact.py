@@ -10,7 +10,9 @@ import math
 
 import numpy as np
 import pytest
+import scipy.spatial
 import shapely
+import shapely.affinity
 from coverings import R, disc, square  # the published reference (tests/coverings.py)
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -19,6 +21,7 @@ from shapely.geometry import Polygon
 from linesim.config import PlacementConfig
 from linesim.optimize import place_patches
 from linesim.optimize.exact import cover_lower_bound
+from linesim.optimize.placement import packing_bound, solid_depth_bound
 from linesim.panels import rectangle_outline
 
 OUTLINE = rectangle_outline(3.0, 0.5)
@@ -139,10 +142,18 @@ def test_a_rejected_defect_names_the_constraint_that_failed():
     pl = place_patches(square(5), OUTLINE, method="exact", time_budget=60.0,
                        **{**FREE, "max_patches": 3})
     assert not pl.feasible
-    assert pl.reason == "needs at least 5 patches (proved), more than max_patches=3"
+    assert pl.reason.startswith(f"needs at least {pl.lower_bound} patches (proved")
+    assert pl.reason.endswith("more than max_patches=3")
+    assert 3 < pl.lower_bound <= 5  # proved above the limit, never above the published optimum
     # no covering leaves a patch 90 % of its area on solid wood
     pl = place_patches(square(3), OUTLINE, method="exact", time_budget=60.0,
                        **{**FREE, "min_solid_fraction": 0.9})
+    assert not pl.feasible
+    assert pl.reason.startswith("every patch covering the point (1.0000, 0.2500) of the defect")
+    assert pl.reason.endswith("(proved), less than min_solid_fraction=90.0%")
+    # 60 %: not excluded by the proof; the search's coverings break the solid-wood minimum
+    pl = place_patches(square(3), OUTLINE, method="exact", time_budget=1.0,
+                       **{**FREE, "min_solid_fraction": 0.6})
     assert not pl.feasible
     assert "exact search: every covering of 3..1000 patches it found broke " \
            "min_solid_fraction" in pl.reason
@@ -153,3 +164,103 @@ def test_hex_is_untouched_by_the_exact_method():
     a = place_patches(d, OUTLINE, method="hex")
     b = place_patches(d, OUTLINE, config=PlacementConfig(method="hex", exact_budget=0.1))
     assert a.count == b.count and np.array_equal(a.centers, b.centers) and a.lower_bound == 0
+
+
+# ----------------------------------------------------------------------------------------
+# Rescue before reject in the default method ("reduce")
+
+
+def test_reduce_rescues_a_defect_the_lattice_cannot_patch_within_the_count_limit():
+    # square(4): four circles cover it (published optimum); the lattice needs 7, more than
+    # max_patches + 2, so the lattice and its reduction reject it
+    d = square(4)
+    cfg = PlacementConfig(**{**FREE, "max_patches": 4})
+    hexed = place_patches(d, OUTLINE, config=cfg.model_copy(update={"method": "hex"}))
+    assert not hexed.feasible and "max_patches=4" in hexed.reason
+    off = place_patches(d, OUTLINE, config=cfg.model_copy(update={"rescue": False}))
+    assert not off.feasible
+    pl = place_patches(d, OUTLINE, config=cfg, time_budget=60.0)
+    assert pl.method == "reduce" and pl.feasible and pl.covered and pl.count == 4
+    assert covered_on_dense_points(d, pl.centers)
+
+
+def test_rescued_placements_meet_the_default_constraints_checked_independently():
+    # a defect near the lattice's limit: a 5-patch ellipse with max_patches = 4 or 5
+    d = shapely.affinity.scale(shapely.Point(1.0, 0.25).buffer(2.0 * R, quad_segs=32), 1.4, 0.8)
+    for m in (3, 4, 5, 6):
+        pl = place_patches(d, OUTLINE, max_patches=m, time_budget=5.0)
+        hexed = place_patches(d, OUTLINE, max_patches=m, method="hex")
+        assert pl.feasible or not hexed.feasible  # never rejects what the lattice patches
+        if pl.feasible:
+            assert pl.count <= m and covered_on_dense_points(d, pl.centers)
+            c = pl.centers
+            dist = np.hypot(*(c[:, None, :] - c[None, :, :]).transpose(2, 0, 1))
+            lens = _lens(dist[np.triu_indices(len(c), 1)])
+            assert (lens <= PlacementConfig().max_overlap_fraction * math.pi * R**2 + 1e-12).all()
+            circles = [shapely.Point(x, y).buffer(R, quad_segs=64) for x, y in c]
+            for k, circle in enumerate(circles):
+                others = shapely.union_all([o for q, o in enumerate(circles) if q != k])
+                solid = circle.intersection(OUTLINE).difference(d).difference(others).area
+                assert solid / circle.area >= 0.10 * (1 - 2e-3)
+
+
+def _lens(dist):
+    dist = np.minimum(dist, 2 * R)
+    return 2 * R**2 * np.arccos(dist / (2 * R)) - 0.5 * dist * np.sqrt(4 * R**2 - dist**2)
+
+
+def test_packing_bound_points_are_in_the_defect_and_pairwise_beyond_2r():
+    for n in (2, 3, 5, 8, 10):
+        d = square(n)
+        k, pts = packing_bound(d, R)
+        assert k == len(pts) <= n  # never above the published optimum
+        assert shapely.covers(d, shapely.points(pts)).all() or \
+            (shapely.distance(d, shapely.points(pts)) < 1e-12).all()
+        if k > 1:
+            assert scipy.spatial.distance.pdist(pts).min() > 2 * R
+
+
+def test_a_long_defect_is_rejected_for_its_count_with_the_packing_proof():
+    d = shapely.box(0.5, 0.24, 0.5 + 20 * R, 0.26)  # 300 mm x 20 mm: the lattice needs ~12
+    pl = place_patches(d, OUTLINE)
+    assert not pl.feasible
+    assert pl.reason.startswith("needs at least ") and "(proved" in pl.reason
+    assert "more than max_patches=8" in pl.reason
+    # the bound is valid: a chain of circles covers the strip with about 20 / 1.49 patches
+    assert pl.lower_bound <= math.ceil((20 * R) / (2 * math.sqrt(R**2 - (0.01) ** 2))) + 1
+
+
+@pytest.mark.parametrize("depth", [1.2, 1.5, 1.8, 2.2, 3.0])
+def test_solid_depth_bound_is_the_largest_solid_share_of_a_patch_covering_the_centre(depth):
+    # a disc defect of radius depth * R: the centre is its deepest point
+    q = np.array([1.0, 0.25])
+    d = shapely.Point(*q).buffer(depth * R, quad_segs=256)
+    most, centre = solid_depth_bound(d, PlacementConfig())
+    assert np.hypot(*(centre - q)) < 0.01 * R
+    # independent: shapely's area of patch circles covering the centre, outside the defect
+    worst = 0.0
+    for rr in np.linspace(0.0, R, 6):
+        for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False):
+            c = shapely.Point(q[0] + rr * math.cos(a), q[1] + rr * math.sin(a)).buffer(
+                R, quad_segs=64)
+            worst = max(worst, c.difference(d).area / c.area)
+    assert worst <= most + 1e-3  # a bound: no patch covering the centre has more
+    assert most <= worst + 0.01  # and tight (at the centre distance R)
+    if depth >= 2.0:
+        assert most < 1e-9
+
+
+def test_a_deep_defect_is_rejected_for_solid_wood_with_the_proof():
+    d = shapely.Point(1.0, 0.25).buffer(2.6 * R)  # the disc of radius 1.6 R around the
+    pl = place_patches(d, OUTLINE, max_patches=50)  # centre lies in the defect
+    assert not pl.feasible
+    assert "(proved), less than min_solid_fraction=10.0%" in pl.reason
+    # with less asked, the same defect is patched
+    ok = place_patches(d, OUTLINE, max_patches=50, min_solid_fraction=0.0)
+    assert ok.feasible and covered_on_dense_points(d, ok.centers)
+
+
+def test_hex_has_no_rescue():
+    d = square(4)
+    pl = place_patches(d, OUTLINE, method="hex", **{**FREE, "max_patches": 4})
+    assert not pl.feasible and pl.lower_bound == 0

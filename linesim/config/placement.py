@@ -93,9 +93,15 @@ class PlacementConfig(Model):
     time_budget: float | None = Param(
         None, gt=0, le=600.0, unit="s", source="thesis 3.1.3 (anytime)",
         doc="time budget per defect; null: no limit")
+    # 3.1.3: a defect that cannot be patched rejects its panel.  Before that, "reduce" and
+    # "exact" search all centres (linesim.optimize.exact) for a covering within (3.1b).
+    rescue: bool = Param(
+        True, source="linesim (3.1.3: rejected panels)",
+        doc="reduce, exact: a defect that no lattice pose patches within the constraints gets "
+            "the exact search (exact_budget) before its panel is rejected")
     exact_budget: float = Param(
         0.5, gt=0, le=60.0, unit="s", source="linesim (3.1.3: anytime)",
-        doc="exact: time per defect when time_budget is null")
+        doc="exact (and the rescue of reduce): time per defect when time_budget is null")
     exact_starts: int = Param(
         8, ge=0, le=1000, source="linesim",
         doc="exact: seeded random starts of the continuous polish per patch count")

@@ -881,7 +881,7 @@ def place_patches(
     covered = _covers(centers, defect, r, phase)
     if feasible and not covered:  # pragma: no cover - guarded by construction
         feasible, reason = False, "the patches do not provably cover the defect"
-    return Placement(
+    out = Placement(
         centers=np.asarray(centers, dtype=float).reshape(-1, 2),
         count=len(centers),
         pose=pose,
@@ -894,25 +894,110 @@ def place_patches(
         lattice_count=lattice_n,
         solid_fractions=np.asarray(solid, dtype=float),
     )
+    if cfg.method == "reduce" and cfg.rescue and not feasible and not stopped:
+        return _rescue(defect, outline, cfg, out, wood, t0)
+    return out
 
 
-def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: float,
-                 wood: _WoodArea) -> Placement:
-    """``method="exact"``: the ``"reduce"`` placement as the incumbent, then the set-covering
-    search of :mod:`linesim.optimize.exact` for fewer patches, with its lower bound.
+# ----------------------------------------------------------------------------------------
+# Rescue before reject (3.1.3)
 
-    Rescue before reject (3.1.3): when no lattice pose meets the constraints (3.1b), the
-    search looks for any covering of at most ``max_patches`` that does; the reason of a
-    defect that still fails names the constraint that its best coverings broke.
+
+def _lens_of(r1: float, r2: float, d: float) -> float:
+    """Area [m^2] of the intersection of circles of radii r1, r2 at centre distance d."""
+    if d >= r1 + r2:
+        return 0.0
+    if d <= abs(r1 - r2):
+        return math.pi * min(r1, r2) ** 2
+    a1 = math.acos(min(1.0, max(-1.0, (d * d + r1 * r1 - r2 * r2) / (2 * d * r1))))
+    a2 = math.acos(min(1.0, max(-1.0, (d * d + r2 * r2 - r1 * r1) / (2 * d * r2))))
+    k = (-d + r1 + r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2)
+    return r1 * r1 * a1 + r2 * r2 * a2 - 0.5 * math.sqrt(max(k, 0.0))
+
+
+def packing_bound(defect: Polygon, radius: float) -> tuple[int, np.ndarray]:
+    """A proved lower bound of the patch count: points of the defect pairwise more than 2R
+    apart (farthest-point sampling of its points, :func:`linesim.optimize.exact.defect_points`)
+    each need a patch of their own, since no circle of radius R covers two of them.
+
+    Returns (number of points, the points).
     """
-    from linesim.optimize.exact import exact_cover
+    from linesim.optimize.exact import defect_points
 
-    budget = cfg.time_budget if cfg.time_budget is not None else cfg.exact_budget
-    deadline = t0 + budget
-    inc = place_patches(defect, outline, config=cfg.model_copy(update={"method": "reduce"}))
-    if inc.feasible and inc.count == 1:
-        return dataclasses.replace(inc, method="exact", lower_bound=1)
+    pool = defect_points(defect, radius)
+    # a patch is checked with radius R + COVER_TOL: points farther apart than twice that
+    sep = 2.0 * (radius + COVER_TOL) * (1.0 + 1e-9)
+    chosen = [0]
+    d = np.hypot(*(pool - pool[0]).T)
+    while True:
+        i = int(np.argmax(d))
+        if d[i] <= sep:
+            break
+        chosen.append(i)
+        d = np.minimum(d, np.hypot(*(pool - pool[i]).T))
+    return len(chosen), pool[chosen]
+
+
+def solid_depth_bound(defect: Polygon, cfg: PlacementConfig) -> tuple[float, np.ndarray]:
+    """The most solid wood a patch covering the defect's deepest point can have (3.1b).
+
+    A point q at distance rho from the defect's boundary has the disk of radius rho about it
+    inside the defect; a patch that covers q has its centre within R of q, so at most the part
+    of its circle outside that disk is solid wood, largest with the centre at R from q.  As a
+    fraction of the patch's area (the inscribed polygon's, as :func:`check_constraints`
+    measures), it bounds every covering: below ``min_solid_fraction``, no covering of the
+    defect meets the constraint.  q is the centre of the defect's maximum inscribed circle
+    (shapely); its distance to the boundary is measured exactly.
+
+    Returns (the bound, q).
+    """
     r = cfg.radius
+    line = shapely.maximum_inscribed_circle(defect, tolerance=1e-3 * r)
+    q = np.asarray(line.coords[0], dtype=float)
+    if not shapely.contains_xy(defect, q[0], q[1]):  # pragma: no cover - shapely's centre
+        return 1.0, q
+    rho = float(shapely.distance(shapely.Point(q), defect.exterior))
+    reach = (r + COVER_TOL) * (1.0 + 1e-9)  # a patch covers q within R + COVER_TOL
+    outside = math.pi * r * r - _lens_of(r, rho, reach)
+    poly_area = 0.5 * CIRCLE_VERTICES * r * r * math.sin(2.0 * math.pi / CIRCLE_VERTICES)
+    return min(1.0, max(outside, 0.0) / poly_area * (1.0 + 1e-9)), q
+
+
+def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placement,
+            wood: _WoodArea, t0: float) -> Placement:
+    """Rescue before reject (3.1.3): a defect that the lattice cannot patch within (3.1b).
+
+    First the cheap proofs that nothing can: more points pairwise 2R apart than
+    ``max_patches`` (:func:`packing_bound`), or a point so deep inside the defect that every
+    patch covering it lacks solid wood (:func:`solid_depth_bound`).  Otherwise the exact
+    search (:mod:`linesim.optimize.exact`, within ``exact_budget`` from the start of the
+    rescue, or what the lattice search left of ``time_budget``) looks for any covering of
+    at most ``max_patches`` patches that meets every constraint.  The reason of a defect
+    that stays unpatchable names the constraint that failed: ``max_patches`` (with the
+    proved bound), ``min_solid_fraction``, or the one the exact search's coverings broke.
+    """
+    from linesim.optimize.exact import exact_cover  # (scipy: loaded at the first rescue)
+
+    # the rescue's own exact_budget, or what the lattice search left of time_budget
+    if cfg.time_budget is None:
+        deadline = time.perf_counter() + cfg.exact_budget
+    else:
+        deadline = t0 + cfg.time_budget
+    r = cfg.radius
+    n_pack, _ = packing_bound(defect, r)
+    if n_pack > cfg.max_patches:
+        return dataclasses.replace(
+            inc, lower_bound=n_pack,
+            reason=f"needs at least {n_pack} patches (proved: {n_pack} points of the defect "
+                   f"more than 2R apart), more than max_patches={cfg.max_patches}")
+    if cfg.min_solid_fraction > 0:
+        most, q = solid_depth_bound(defect, cfg)
+        if most < cfg.min_solid_fraction:
+            return dataclasses.replace(
+                inc, lower_bound=max(n_pack, inc.lower_bound),
+                reason=f"every patch covering the point ({q[0]:.4f}, {q[1]:.4f}) of the defect has "
+                       f"at most {most:.1%} of its area on solid wood (proved), less than "
+                       f"min_solid_fraction={cfg.min_solid_fraction:.1%}")
     broken: collections.Counter[str] = collections.Counter()
     last: dict[str, str] = {}
 
@@ -926,10 +1011,59 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
             last[kind] = why or ""
         return ok
 
-    target = inc.count if inc.feasible else cfg.max_patches + 1
     dmin = _min_distance(cfg) if cfg.max_overlap_fraction < 1.0 else 0.0
     res = exact_cover(
-        defect, r, target, accept, incumbent_centres=inc.centers if inc.feasible else None,
+        defect, r, cfg.max_patches + 1, accept, dmin=dmin,
+        push=_push_apart if dmin > 0 else None, deadline=deadline,
+        random_starts=cfg.exact_starts,
+    )
+    lb = max(res.lower_bound, n_pack)
+    stopped = inc.stopped_early or res.stopped_early
+    if res.centers is not None:
+        c = np.asarray(res.centers, dtype=float)
+        ok, _, solid = check_constraints(c, defect, outline, cfg, wood=wood)
+        return Placement(
+            centers=c, count=len(c), pose=inc.pose, evaluated=inc.evaluated,
+            covered=_covers(c, defect, r, 0.0), feasible=ok, reason=None,
+            stopped_early=stopped, method=cfg.method, lattice_count=inc.lattice_count,
+            solid_fractions=solid, lower_bound=lb,
+        )
+    if lb > cfg.max_patches:
+        reason = f"needs at least {lb} patches (proved), more than max_patches={cfg.max_patches}"
+    elif broken:
+        kind = broken.most_common(1)[0][0]
+        reason = (f"{inc.reason}; exact search: every covering of {lb}..{cfg.max_patches} "
+                  f"patches it found broke {kind}, e.g. {last[kind]}")
+    else:
+        reason = (f"{inc.reason}; exact search: no covering of at most "
+                  f"max_patches={cfg.max_patches} found (lower bound {lb})")
+    return dataclasses.replace(inc, reason=reason, lower_bound=lb, stopped_early=stopped)
+
+
+def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: float,
+                 wood: _WoodArea) -> Placement:
+    """``method="exact"``: the ``"reduce"`` placement (with its rescue before reject) as the
+    incumbent, then the set-covering search of :mod:`linesim.optimize.exact` for fewer
+    patches, with its lower bound."""
+    t_import = time.perf_counter()
+    from linesim.optimize.exact import exact_cover  # (scipy: loaded at the first use)
+
+    t0 += time.perf_counter() - t_import  # the import is not the defect's time
+    budget = cfg.time_budget if cfg.time_budget is not None else cfg.exact_budget
+    deadline = t0 + budget
+    inc = place_patches(defect, outline,
+                        config=cfg.model_copy(update={"method": "reduce", "time_budget": budget}))
+    if not inc.feasible or inc.count == 1 or inc.lower_bound >= inc.count:
+        return dataclasses.replace(inc, method="exact", lower_bound=max(inc.lower_bound, 1))
+    r = cfg.radius
+
+    def accept(c: np.ndarray) -> bool:
+        ok, _, _ = check_constraints(c, defect, outline, cfg, wood=wood)
+        return ok and _covers(c, defect, r, 0.0)
+
+    dmin = _min_distance(cfg) if cfg.max_overlap_fraction < 1.0 else 0.0
+    res = exact_cover(
+        defect, r, inc.count, accept, incumbent_centres=inc.centers,
         dmin=dmin, push=_push_apart if dmin > 0 else None, deadline=deadline,
         random_starts=cfg.exact_starts,
     )
@@ -943,19 +1077,7 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
             stopped_early=inc.stopped_early or res.stopped_early, method="exact",
             lattice_count=inc.lattice_count, solid_fractions=solid, lower_bound=lb,
         )
-    reason = inc.reason
-    if not inc.feasible:
-        if lb > cfg.max_patches:
-            reason = (f"needs at least {lb} patches (proved), more than "
-                      f"max_patches={cfg.max_patches}")
-        else:
-            found = (f"; exact search: every covering of {lb}..{cfg.max_patches} patches "
-                     f"it found broke {broken.most_common(1)[0][0]}, e.g. "
-                     f"{last[broken.most_common(1)[0][0]]}" if broken else
-                     f"; exact search: no covering of at most max_patches={cfg.max_patches} "
-                     f"found (lower bound {lb})")
-            reason = f"{inc.reason}{found}"
-    return dataclasses.replace(inc, method="exact", reason=reason, lower_bound=lb,
+    return dataclasses.replace(inc, method="exact", lower_bound=lb,
                                stopped_early=inc.stopped_early or res.stopped_early)
 
 
