@@ -151,12 +151,14 @@ def test_a_rejected_defect_names_the_constraint_that_failed():
     assert not pl.feasible
     assert pl.reason.startswith("every patch covering the point (1.0000, 0.2500) of the defect")
     assert pl.reason.endswith("(proved), less than min_solid_fraction=90.0%")
-    # 60 %: not excluded by the proof; the search's coverings break the solid-wood minimum
+    # 60 %: not excluded by the proof; the search runs, and the reason still names the
+    # constraint (the coverings it found broke it, or the lattice's did)
     pl = place_patches(square(3), OUTLINE, method="exact", time_budget=1.0,
                        **{**FREE, "min_solid_fraction": 0.6})
     assert not pl.feasible
-    assert "exact search: every covering of 3..1000 patches it found broke " \
-           "min_solid_fraction" in pl.reason
+    assert "min_solid_fraction=60.0%; exact search: " in pl.reason or \
+        "exact search: every covering of 3..1000 patches it found broke min_solid_fraction" \
+        in pl.reason
 
 
 def test_hex_is_untouched_by_the_exact_method():

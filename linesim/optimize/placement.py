@@ -976,7 +976,7 @@ def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placem
     that stays unpatchable names the constraint that failed: ``max_patches`` (with the
     proved bound), ``min_solid_fraction``, or the one the exact search's coverings broke.
     """
-    from linesim.optimize.exact import exact_cover  # (scipy: loaded at the first rescue)
+    import linesim.optimize.exact  # noqa: F401  (scipy, loaded before the budget starts)
 
     # the rescue's own exact_budget, or what the lattice search left of time_budget
     if cfg.time_budget is None:
@@ -1011,23 +1011,10 @@ def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placem
             last[kind] = why or ""
         return ok
 
-    dmin = _min_distance(cfg) if cfg.max_overlap_fraction < 1.0 else 0.0
-    res = exact_cover(
-        defect, r, cfg.max_patches + 1, accept, dmin=dmin,
-        push=_push_apart if dmin > 0 else None, deadline=deadline,
-        random_starts=cfg.exact_starts,
-    )
-    lb = max(res.lower_bound, n_pack)
-    stopped = inc.stopped_early or res.stopped_early
-    if res.centers is not None:
-        c = np.asarray(res.centers, dtype=float)
-        ok, _, solid = check_constraints(c, defect, outline, cfg, wood=wood)
-        return Placement(
-            centers=c, count=len(c), pose=inc.pose, evaluated=inc.evaluated,
-            covered=_covers(c, defect, r, 0.0), feasible=ok, reason=None,
-            stopped_early=stopped, method=cfg.method, lattice_count=inc.lattice_count,
-            solid_fractions=solid, lower_bound=lb,
-        )
+    found, lb, stopped = _search_all_centres(defect, outline, cfg, wood, inc, cfg.max_patches + 1,
+                                             accept, deadline, cfg.method, lb_floor=n_pack)
+    if found is not None:
+        return found
     if lb > cfg.max_patches:
         reason = f"needs at least {lb} patches (proved), more than max_patches={cfg.max_patches}"
     elif broken:
@@ -1046,7 +1033,7 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
     incumbent, then the set-covering search of :mod:`linesim.optimize.exact` for fewer
     patches, with its lower bound."""
     t_import = time.perf_counter()
-    from linesim.optimize.exact import exact_cover  # (scipy: loaded at the first use)
+    import linesim.optimize.exact  # noqa: F401  (scipy, loaded at the first use)
 
     t0 += time.perf_counter() - t_import  # the import is not the defect's time
     budget = cfg.time_budget if cfg.time_budget is not None else cfg.exact_budget
@@ -1061,24 +1048,41 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
         ok, _, _ = check_constraints(c, defect, outline, cfg, wood=wood)
         return ok and _covers(c, defect, r, 0.0)
 
+    found, lb, stopped = _search_all_centres(defect, outline, cfg, wood, inc, inc.count, accept,
+                                             deadline, "exact", incumbent_centres=inc.centers)
+    if found is not None:
+        return found
+    return dataclasses.replace(inc, method="exact", lower_bound=lb, stopped_early=stopped)
+
+
+def _search_all_centres(
+    defect: Polygon, outline: Polygon, cfg: PlacementConfig, wood: _WoodArea, inc: Placement,
+    target: int, accept, deadline: float, method: str, *,
+    incumbent_centres: np.ndarray | None = None, lb_floor: int = 0,
+) -> tuple[Placement | None, int, bool]:
+    """:func:`linesim.optimize.exact.exact_cover` for fewer than ``target`` patches under the
+    overlap limit of (3.1b); returns (the placement it found or None, the proved lower bound,
+    whether a time budget stopped it)."""
+    from linesim.optimize.exact import exact_cover
+
+    r = cfg.radius
     dmin = _min_distance(cfg) if cfg.max_overlap_fraction < 1.0 else 0.0
     res = exact_cover(
-        defect, r, inc.count, accept, incumbent_centres=inc.centers,
+        defect, r, target, accept, incumbent_centres=incumbent_centres,
         dmin=dmin, push=_push_apart if dmin > 0 else None, deadline=deadline,
         random_starts=cfg.exact_starts,
     )
-    lb = res.lower_bound
-    if res.centers is not None:
-        c = np.asarray(res.centers, dtype=float)
-        ok, _, solid = check_constraints(c, defect, outline, cfg, wood=wood)
-        return Placement(
-            centers=c, count=len(c), pose=inc.pose, evaluated=inc.evaluated,
-            covered=_covers(c, defect, r, 0.0), feasible=ok, reason=None,
-            stopped_early=inc.stopped_early or res.stopped_early, method="exact",
-            lattice_count=inc.lattice_count, solid_fractions=solid, lower_bound=lb,
-        )
-    return dataclasses.replace(inc, method="exact", lower_bound=lb,
-                               stopped_early=inc.stopped_early or res.stopped_early)
+    lb = max(res.lower_bound, lb_floor)
+    stopped = inc.stopped_early or res.stopped_early
+    if res.centers is None:
+        return None, lb, stopped
+    c = np.asarray(res.centers, dtype=float)
+    ok, _, solid = check_constraints(c, defect, outline, cfg, wood=wood)
+    return Placement(
+        centers=c, count=len(c), pose=inc.pose, evaluated=inc.evaluated,
+        covered=_covers(c, defect, r, 0.0), feasible=ok, reason=None, stopped_early=stopped,
+        method=method, lattice_count=inc.lattice_count, solid_fractions=solid, lower_bound=lb,
+    ), lb, stopped
 
 
 def _constraint_of(reason: str) -> str:
