@@ -17,10 +17,14 @@ Prints:
    targets: every case <= optimum + 1, total excess <= 5, <= 0.5 s per defect); under the
    default constraints on the generated defects against hex (never more patches, no more
    rejected defects, multi-patch median <= 20 ms); with the overlap allowance 0.3 (total
-   patches of the multi-patch defects <= 0.85 x hex).
+   patches of the multi-patch defects <= 0.85 x hex);
+7. rescue before reject (the default method): the defects that ``reduce`` without the rescue
+   rejects, how many the rescue patches, the kinds of reason of the rest (the packing proof,
+   the solid-wood depth proof, the exact search), the placement time of all defects with and
+   without it, and the time per rescue.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/bench_placement.py [--panels N] [--quick] [--exact]``
-(``--exact``: section 6 only).
+Run: ``PYTHONPATH=$PWD python benchmarks/bench_placement.py [--panels N] [--quick] [--exact]
+[--rescue]`` (``--exact``: section 6 only; ``--rescue``: section 7 only).
 Timings are wall-clock on a shared machine: expect noise.
 """
 
@@ -125,7 +129,13 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer repeats and factors")
     ap.add_argument("--plot", help="write the Figure 3.4 reproduction to this PNG")
     ap.add_argument("--exact", action="store_true", help="only the exact method (section 6)")
+    ap.add_argument("--rescue", action="store_true", help="only the rescue (section 7)")
     args = ap.parse_args()
+    if args.rescue:
+        place_patches(shapely.Point(1, 0.25).buffer(0.03), rectangle_outline(2.015, 0.515),
+                      method="exact")
+        rescue_section(args.panels)
+        return
     if args.exact:
         place_patches(shapely.Point(1, 0.25).buffer(0.03), rectangle_outline(2.015, 0.515),
                       method="exact")
@@ -345,6 +355,51 @@ def exact_section(n_panels: int) -> None:
               f"{int((ef == 0).sum())}; proved optimal {int(eo.sum())}")
         print(f"time per defect: median {np.median(et) * 1e3:.1f} ms, p90 "
               f"{pct(et, 90) * 1e3:.1f} ms, max {et.max() * 1e3:.0f} ms (target median <= 20 ms)")
+
+
+def _reason_kind(reason: str) -> str:
+    if "2R apart" in reason:
+        return "count, packing proof"
+    if "solid wood (proved)" in reason:
+        return "solid wood, depth proof"
+    if "(proved), more than max_patches" in reason:
+        return "count, set-covering bound"
+    if "broke " in reason:
+        return "search: coverings broke " + reason.split("broke ")[-1].split(",")[0]
+    return "search: none found in the budget"
+
+
+def rescue_section(n_panels: int) -> None:
+    """Section 7: rescue before reject in the default method."""
+    panels = generate_panels(n_panels, np.random.default_rng(2024))
+    t_off = t_on = 0.0
+    rejected = rescued = 0
+    kinds: Counter[str] = Counter()
+    per_rescue = []
+    for p in panels:
+        for side in ("top", "bottom"):
+            for d in sanity_check(p.side(side)):
+                a, ta = timed(place_patches, d.polygon, p.outline, rescue=False)
+                b, tb = timed(place_patches, d.polygon, p.outline)
+                t_off += ta
+                t_on += tb
+                assert b.feasible or not a.feasible  # the rescue never loses a placement
+                if a.feasible:
+                    continue
+                rejected += 1
+                per_rescue.append(tb)
+                if b.feasible:
+                    rescued += 1
+                else:
+                    kinds[_reason_kind(b.reason or "")] += 1
+    print(f"== rescue before reject (reduce), {n_panels} panels: {rejected} defects rejected "
+          f"without the rescue, {rescued} rescued, {rejected - rescued} still rejected")
+    for k, v in kinds.most_common():
+        print(f"  {v:4d}  {k}")
+    if per_rescue:
+        print(f"placement time of all defects: {t_off:.2f} s without, {t_on:.2f} s with the "
+              f"rescue ({t_on / t_off:.2f} x); per rejected defect with it: median "
+              f"{np.median(per_rescue) * 1e3:.0f} ms, max {max(per_rescue) * 1e3:.0f} ms")
 
 
 if __name__ == "__main__":
