@@ -98,10 +98,17 @@ class PlacementConfig(Model):
     rescue: bool = Param(
         True, source="linesim (3.1.3: rejected panels)",
         doc="reduce, exact: a defect that no lattice pose patches within the constraints gets "
-            "the exact search (exact_budget) before its panel is rejected")
+            "the exact search before its panel is rejected")
+    # The rescue's search is bounded by work, not by the clock (unless time_budget is given),
+    # so that a run gives the same programs on every machine: the set-covering programme's
+    # coverings of the defect's points are its starts, plus this many seeded random ones.
+    rescue_starts: int = Param(
+        0, ge=0, le=1000, source="linesim",
+        doc="rescue: seeded random starts of the exact search per patch count (besides the "
+            "set-covering programme's coverings)")
     exact_budget: float = Param(
         0.5, gt=0, le=60.0, unit="s", source="linesim (3.1.3: anytime)",
-        doc="exact (and the rescue of reduce): time per defect when time_budget is null")
+        doc="exact: time per defect when time_budget is null")
     exact_starts: int = Param(
         8, ge=0, le=1000, source="linesim",
         doc="exact: seeded random starts of the continuous polish per patch count")

@@ -970,19 +970,19 @@ def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placem
     First the cheap proofs that nothing can: more points pairwise 2R apart than
     ``max_patches`` (:func:`packing_bound`), or a point so deep inside the defect that every
     patch covering it lacks solid wood (:func:`solid_depth_bound`).  Otherwise the exact
-    search (:mod:`linesim.optimize.exact`, within ``exact_budget`` from the start of the
-    rescue, or what the lattice search left of ``time_budget``) looks for any covering of
-    at most ``max_patches`` patches that meets every constraint.  The reason of a defect
+    search (:mod:`linesim.optimize.exact`: the set-covering programme's coverings and
+    ``rescue_starts`` seeded random starts per count, no clock, so every machine gives the
+    same placement; within what the lattice search left of ``time_budget`` when one is
+    given) looks for any covering of at most ``max_patches`` patches that meets every
+    constraint.  The reason of a defect
     that stays unpatchable names the constraint that failed: ``max_patches`` (with the
     proved bound), ``min_solid_fraction``, or the one the exact search's coverings broke.
     """
     import linesim.optimize.exact  # noqa: F401  (scipy, loaded before the budget starts)
 
-    # the rescue's own exact_budget, or what the lattice search left of time_budget
-    if cfg.time_budget is None:
-        deadline = time.perf_counter() + cfg.exact_budget
-    else:
-        deadline = t0 + cfg.time_budget
+    # bounded by work (rescue_starts), so the same on every machine; by the clock only
+    # within a given time_budget (what the lattice search left of it)
+    deadline = None if cfg.time_budget is None else t0 + cfg.time_budget
     r = cfg.radius
     n_pack, _ = packing_bound(defect, r)
     if n_pack > cfg.max_patches:
@@ -1012,7 +1012,8 @@ def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placem
         return ok
 
     found, lb, stopped = _search_all_centres(defect, outline, cfg, wood, inc, cfg.max_patches + 1,
-                                             accept, deadline, cfg.method, lb_floor=n_pack)
+                                             accept, deadline, cfg.method, lb_floor=n_pack,
+                                             random_starts=cfg.rescue_starts)
     if found is not None:
         return found
     if lb > cfg.max_patches:
@@ -1057,8 +1058,9 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
 
 def _search_all_centres(
     defect: Polygon, outline: Polygon, cfg: PlacementConfig, wood: _WoodArea, inc: Placement,
-    target: int, accept, deadline: float, method: str, *,
+    target: int, accept, deadline: float | None, method: str, *,
     incumbent_centres: np.ndarray | None = None, lb_floor: int = 0,
+    random_starts: int | None = None,
 ) -> tuple[Placement | None, int, bool]:
     """:func:`linesim.optimize.exact.exact_cover` for fewer than ``target`` patches under the
     overlap limit of (3.1b); returns (the placement it found or None, the proved lower bound,
@@ -1070,7 +1072,7 @@ def _search_all_centres(
     res = exact_cover(
         defect, r, target, accept, incumbent_centres=incumbent_centres,
         dmin=dmin, push=_push_apart if dmin > 0 else None, deadline=deadline,
-        random_starts=cfg.exact_starts,
+        random_starts=cfg.exact_starts if random_starts is None else random_starts,
     )
     lb = max(res.lower_bound, lb_floor)
     stopped = inc.stopped_early or res.stopped_early
