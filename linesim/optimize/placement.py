@@ -85,6 +85,11 @@ COVER_TOL = 1e-9
 #: Uncovered area [m^2] below which the refinement asks shapely whether coverage is exact.
 _AREA_EPS = 1e-14
 
+#: Set-covering rounds of the rescue's lower bound (:func:`linesim.optimize.exact.exact_cover`):
+#: one, since the bound there only has to prove a count above ``max_patches``, which the
+#: packing bound mostly does already; each further round costs about as much as the first.
+RESCUE_BOUND_ROUNDS = 1
+
 
 @dataclass(frozen=True)
 class Placement:
@@ -1013,7 +1018,8 @@ def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placem
 
     found, lb, stopped = _search_all_centres(defect, outline, cfg, wood, inc, cfg.max_patches + 1,
                                              accept, deadline, cfg.method, lb_floor=n_pack,
-                                             random_starts=cfg.rescue_starts)
+                                             random_starts=cfg.rescue_starts,
+                                             bound_rounds=RESCUE_BOUND_ROUNDS)
     if found is not None:
         return found
     if lb > cfg.max_patches:
@@ -1060,7 +1066,7 @@ def _search_all_centres(
     defect: Polygon, outline: Polygon, cfg: PlacementConfig, wood: _WoodArea, inc: Placement,
     target: int, accept, deadline: float | None, method: str, *,
     incumbent_centres: np.ndarray | None = None, lb_floor: int = 0,
-    random_starts: int | None = None,
+    random_starts: int | None = None, bound_rounds: int = 6,
 ) -> tuple[Placement | None, int, bool]:
     """:func:`linesim.optimize.exact.exact_cover` for fewer than ``target`` patches under the
     overlap limit of (3.1b); returns (the placement it found or None, the proved lower bound,
@@ -1073,6 +1079,7 @@ def _search_all_centres(
         defect, r, target, accept, incumbent_centres=incumbent_centres,
         dmin=dmin, push=_push_apart if dmin > 0 else None, deadline=deadline,
         random_starts=cfg.exact_starts if random_starts is None else random_starts,
+        bound_rounds=bound_rounds,
     )
     lb = max(res.lower_bound, lb_floor)
     stopped = inc.stopped_early or res.stopped_early
