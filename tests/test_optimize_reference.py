@@ -27,7 +27,10 @@ results were bit-identical to those of the code before the placement speed-up of
 (the SHA-256 digests of the earlier version of this test).  Deliberate changes since: the
 programs of P000100/top and P000131/top were rewritten when the LSRH horizon became h_o = 30
 (their coupled zones are longer than one window of the thesis's h_o = 20; the other programs
-and every placement are unchanged).  By default a subset is checked
+and every placement are unchanged), and the reasons of the 21 rejected sides and 88 sides with
+an unpatchable defect (of the placements' configurations other than hex) when the rescue before
+reject came to the default method (its proofs and named constraint; every decision, count and
+centre unchanged).  By default a subset is checked
 (the programs of the first ``LINESIM_REGRESSION_PANELS`` = 60 panels, the placements of the
 first 12); ``LINESIM_REGRESSION_PANELS=150`` checks everything.
 """
