@@ -366,7 +366,7 @@ def _reason_kind(reason: str) -> str:
         return "count, set-covering bound"
     if "broke " in reason:
         return "search: coverings broke " + reason.split("broke ")[-1].split(",")[0]
-    return "search: none found in the budget"
+    return "search: no covering found"
 
 
 def rescue_section(n_panels: int) -> None:
