@@ -360,12 +360,14 @@ def _open_stage(out):
 
 def _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_cb, source,
               report, t_wall) -> RunResult:
+    from linesim.record.log import STREAMED
     from linesim.record.store import RESULTS_FILE, ResultsWriter
 
     # the results store is written while the run goes on: the state, signal, event, motion,
     # positioning and patch records stream to it in chunks (memory does not grow with the
     # horizon)
-    writer = None if stage is None else ResultsWriter(stage.file(RESULTS_FILE))
+    # (and kept as typed columns, from which the tables are made without reading them back)
+    writer = None if stage is None else ResultsWriter(stage.file(RESULTS_FILE), keep=STREAMED)
     try:
         return _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check,
                               report_cb, source, report, t_wall, writer)

@@ -74,7 +74,7 @@ class TableSink(Protocol):
 
     def append(self, table: str, rows: Iterable[tuple[Any, ...]]) -> None: ...
 
-    def frame(self, table: str) -> pd.DataFrame: ...
+    def frame(self, table: str, *, release: bool = False) -> pd.DataFrame: ...
 
 
 class EventLog:
@@ -155,7 +155,7 @@ class EventLog:
             if self.sink is not None and table in STREAMED:
                 self._flush(table)
                 # as stored, in time order (stable), as below
-                out[table] = self.sink.frame(table).reset_index(drop=True)
+                out[table] = self.sink.frame(table, release=True).reset_index(drop=True)
                 continue
             df = pd.DataFrame(rows_as_text(table, self._rows.get(table, [])), columns=list(cols))
             key = next(k for k in ("start", "time", "arrived", "scanned") if k in cols)

@@ -33,7 +33,10 @@ so that its memory does not grow with the horizon)::
 
 Rows are stored in the order they are appended; :func:`read_store` and
 :meth:`ResultsWriter.frame` return the event-log tables in time order (stable, as
-:meth:`linesim.record.EventLog.frames` sorts them), whatever that order was.
+:meth:`linesim.record.EventLog.frames` sorts them), whatever that order was.  The rows of the
+tables named in ``ResultsWriter(path, keep=...)`` are also kept as typed columns
+(:mod:`linesim.record.columns`), from which :meth:`ResultsWriter.frame` makes the table as
+the store would give it back, without reading it back.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ from typing import Any
 
 import pandas as pd
 
+from linesim.record.columns import TypedColumns
 from linesim.record.store_cache import ProgramStore
 from linesim.record.store_files import (
     RUN_MANIFEST,
@@ -124,8 +128,9 @@ def _time_sorted(df: pd.DataFrame) -> pd.DataFrame:
 class ResultsWriter:
     """A results store being written (see the module docstring)."""
 
-    def __init__(self, path: str | os.PathLike) -> None:
+    def __init__(self, path: str | os.PathLike, keep: Iterable[str] = ()) -> None:
         self.path = Path(path)
+        self._kept = {name: TypedColumns(RESULTS.table(name).columns) for name in keep}
         fd, self._tmp = exclusive_temp(self.path)
         os.close(fd)
         try:
@@ -158,6 +163,12 @@ class ResultsWriter:
                replicated: bool = False) -> None:
         """Append rows (tuples in the table's declared column order, after the replication
         number if ``replicated``: a run with replications) to ``table``."""
+        kept = self._kept.get(table)
+        if kept is not None:
+            rows = rows if isinstance(rows, list) else list(rows)
+            if replicated:
+                kept.exact = False  # (kept only for a store of one run)
+            kept.add(rows)
         self._con.executemany(self._table(table, replicated), rows)
 
     def append_frame(self, table: str, df: pd.DataFrame) -> None:
@@ -173,12 +184,18 @@ class ResultsWriter:
         self.append(table, zip(*(df[c].tolist() for c in cols), strict=True),
                     replicated=replicated)
 
-    def frame(self, table: str) -> pd.DataFrame:
-        """The rows of ``table`` appended so far, in time order."""
+    def frame(self, table: str, *, release: bool = False) -> pd.DataFrame:
+        """The rows of ``table`` appended so far, in time order: from its kept columns if
+        it has them, else read back.  ``release``: forget the kept columns (the caller has
+        the table; a later call reads it back)."""
         cols = RESULTS.table(table).names
         if table not in self._made:
             return pd.DataFrame(columns=list(cols))
-        return _time_sorted(_select(self._con, table))
+        kept = self._kept.pop(table, None) if release else self._kept.get(table)
+        df = None if kept is None else kept.frame()
+        if df is None:
+            df = _select(self._con, table)
+        return _time_sorted(df)
 
     def finish(self, kpis: Mapping[str, Any], run: Mapping[str, Any]) -> Path:
         """Write the KPIs and the run metadata, and put the complete store in place (with
