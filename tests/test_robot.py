@@ -181,11 +181,22 @@ def panel_jobs(draw):
     return jobs
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(jobs=panel_jobs(), seed=st.integers(0, 1000))
-def test_invariants_random_panels(jobs, seed):
-    run = simulate_robot(jobs, seed=seed, positioner=noisy_positioner)
-    check_invariants(jobs, run)
+#: Examples of the property runs below: a few in the fast lane (``-m "not slow"``), the full
+#: count in the whole suite, which runs both.
+FAST_EXAMPLES = {"random": 4, "kinematic": 3, "dynamic": 1}
+
+
+@pytest.mark.parametrize("examples", [pytest.param(25, marks=pytest.mark.slow),
+                                      FAST_EXAMPLES["random"]])
+def test_invariants_random_panels(examples):
+    @settings(max_examples=examples, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(jobs=panel_jobs(), seed=st.integers(0, 1000))
+    def check(jobs, seed):
+        run = simulate_robot(jobs, seed=seed, positioner=noisy_positioner)
+        check_invariants(jobs, run)
+
+    check()
 
 
 def test_same_seed_same_event_log():
@@ -262,7 +273,10 @@ def test_duplicate_panel_ids_rejected():
         parse_model(text, RobotScenario)
 
 
-@pytest.mark.parametrize("fidelity, examples", [("kinematic", 15), ("dynamic", 4)])
+@pytest.mark.parametrize("fidelity, examples", [
+    pytest.param("kinematic", 15, marks=pytest.mark.slow),
+    pytest.param("dynamic", 4, marks=pytest.mark.slow),
+    ("kinematic", FAST_EXAMPLES["kinematic"]), ("dynamic", FAST_EXAMPLES["dynamic"])])
 def test_invariants_with_the_control_sub_simulation(fidelity, examples):
     """The same invariants with every action through linesim.control.simulate_positioning."""
 
