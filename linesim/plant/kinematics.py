@@ -68,3 +68,30 @@ def conveyor_time_at(s: float, distance: float, v: float, rise_time: float) -> f
     if s >= d - ramp_s:
         return total - math.sqrt(max(2.0 * (d - s) / acc, 0.0))
     return rise_time + (s - ramp_s) / v
+
+
+def p2p_duration(distance: float, v_max: float, a_max: float, j_max: float) -> float:
+    """Duration [s] of the time-optimal jerk-limited rest-to-rest move over ``|distance|``
+    [m] (3.38-3.44, Algorithm 5): :func:`linesim.motion.p2p_duration_scalar` in plain Python,
+    operation for operation, so that both give the same float bit for bit (a test checks it).
+
+    The plant's kinematic positioning calls it four times an action (some 2 x 10^5 times a
+    shift), one scalar at a time: as plain Python it needs none of the compiled kernels, whose
+    first call in a process loads some 60 MB of machine code and compiler state.
+    """
+    d = abs(distance)
+    a_peak = a_max
+    if v_max * j_max < a_max * a_max:  # Case 1: v_max before a_max (3.42)
+        a_peak = math.sqrt(j_max * v_max)
+    tj_full = 2.0 * a_peak / j_max  # (3.39)
+    ta_full = max(v_max / a_peak - tj_full / 2.0, 0.0)  # (3.40)
+    d_full = a_peak * (tj_full * tj_full + 3.0 * tj_full * ta_full + 2.0 * ta_full * ta_full) / 2.0
+    if d >= d_full:  # cruise at v_max: T = d / v + T_j + T_a, from (3.38), (3.41)
+        return d / v_max + tj_full + ta_full
+    a3 = a_peak * a_peak * a_peak  # (as the compiled kernel raises to a small whole power)
+    if d >= 2.0 * a3 / (j_max * j_max):  # Case 2: a_peak reached, v_max not (3.43)
+        a2 = a_peak * a_peak
+        v_peak = (-a2 + math.sqrt(a2 * a2 + 4.0 * j_max * j_max * a_peak * d)) / (2.0 * j_max)
+        return 2.0 * v_peak / a_peak + tj_full
+    # Case 3: neither reached (3.44): T = 2 T_j with T_j = 2 (d / 2 / j)^(1/3)
+    return 4.0 * math.cbrt(d / (2.0 * j_max))

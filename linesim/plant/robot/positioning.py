@@ -14,12 +14,12 @@ move-out, and the line sends it to rework; ``RobotJob.diverted`` holds the reaso
 from __future__ import annotations
 
 from collections.abc import Callable, Generator
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import simpy
 
-from linesim.motion import p2p_duration_scalar
+from linesim.plant.kinematics import p2p_duration
 from linesim.plant.robot.context import RobotContext
 from linesim.plant.robot.job import PanelOnLine, RobotStep
 from linesim.record.probes import (
@@ -28,7 +28,8 @@ from linesim.record.probes import (
     WaitedForPanelAhead,
 )
 
-__all__ = ["Positioner", "PositioningResultLike", "Positioning", "default_positioner"]
+__all__ = ["KinematicResult", "Positioner", "PositioningResultLike", "Positioning",
+           "default_positioner", "kinematic_positioner"]
 
 
 class PositioningResultLike(Protocol):
@@ -64,6 +65,34 @@ def default_positioner(mode: Any, start: tuple[float, float], target: tuple[floa
                                 params=params)
 
 
+class KinematicResult(NamedTuple):
+    """A positioning action of the kinematic fidelity: on target after its time."""
+
+    duration: float
+    error_x: float = 0.0
+    error_y: float = 0.0
+    updates: int = 0
+    confirmed: bool = True
+
+
+def kinematic_positioner(control: Any) -> Positioner:
+    """The kinematic fidelity of :func:`linesim.control.simulate_positioning` with the
+    control parameters ``control``: the time-optimal trajectory time of the slower axis plus
+    the settling time (6.2), the same floats (a test checks them against it), without its
+    argument checks (the plant's moves come from validated programs) and without the
+    compiled kernels (:func:`linesim.plant.kinematics.p2p_duration`)."""
+    lim_x, lim_y = control.limits.x.as_tuple(), control.limits.y.as_tuple()
+    settle = control.action.settling_time
+
+    def positioner(mode: Any, start: tuple[float, float], target: tuple[float, float],
+                   **_: Any) -> KinematicResult:
+        t = max(p2p_duration(target[0] - start[0], *lim_x),
+                p2p_duration(target[1] - start[1], *lim_y))
+        return KinematicResult(t + settle)
+
+    return positioner
+
+
 class Positioning:
     """The drives of both tables and their real-time control, as the DES sees them."""
 
@@ -78,7 +107,9 @@ class Positioning:
         control = robot.control
         self._lim_x = control.limits.x.as_tuple()
         self._lim_y = control.limits.y.as_tuple()
-        if positioner is None:
+        if positioner is None and robot.fidelity == "kinematic":
+            positioner = kinematic_positioner(control)
+        elif positioner is None:
             # the positioning sub-simulation gets this robot's control parameters
 
             def positioner(*args: Any, **kw: Any) -> PositioningResultLike:
@@ -173,8 +204,8 @@ class Positioning:
         t0 = r.env.now
         duration = res.duration
         x_true, y_true = step.x + res.error_x, step.y + res.error_y
-        tx = p2p_duration_scalar(x_true - x0, *self._lim_x)
-        ty = p2p_duration_scalar(y_true - y0, *self._lim_y)
+        tx = p2p_duration(x_true - x0, *self._lim_x)
+        ty = p2p_duration(y_true - y0, *self._lim_y)
         t_move = min(max(tx, ty), duration)
         log.add("motion", station=r.name, panel=job.panel, start=t0, end=t0 + duration,
                 t_move=t_move, x0=x0, x1=x_true, y0=y0, y1=y_true, profile="p2p", by=mode)
