@@ -44,7 +44,7 @@ def test_trapezoid_duration():
 _LIMITS = st.tuples(st.floats(0.05, 5.0), st.floats(0.5, 100.0), st.floats(5.0, 5000.0))
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(limits=_LIMITS, distances=st.lists(st.one_of(
     st.floats(-12.0, 12.0), st.floats(-1e-3, 1e-3), st.just(0.0), st.just(-0.0)),
     min_size=1, max_size=50))

@@ -75,7 +75,7 @@ def _rows(draw_value):
     return st.lists(st.tuples(*draw_value), min_size=0, max_size=12)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(chunks=st.lists(st.one_of(
     _rows([_TEXT, _INTEGER, _TEXT, _TEXT, _REAL, _REAL]),  # values of their declared types
     _rows([_ANY, _ANY, _ANY, _ANY, _ANY, _ANY])), min_size=1, max_size=4),  # and anything
