@@ -401,8 +401,10 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
     scanned = {st.panel.id for st in plant.states.values() if st.scanned is not None}
     tables["defects"] = _defects_table([st.panel for st in plant.states.values()
                                         if st.panel.id in scanned])
+    facts = {(pid, side): f for pid, st in plant.states.items() if pid in scanned
+             for side, f in st.facts.items()}
     tables["programs"] = _programs_table(
-        {k: c for k, c in provider.ready.items() if k[0] in scanned})
+        {k: c for k, c in provider.ready.items() if k[0] in scanned}, facts)
     kpis = compute_kpis(tables, end=plant.end, warmup=hz.warmup * 3600.0)
     kpis["simulated_seconds"] = plant.end
     kpis["wall_seconds"] = time.perf_counter() - t_wall
@@ -479,14 +481,25 @@ def _defects_table(panels) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["panel", "side", "defect", "kind", "area", "vertices"])
 
 
-def _programs_table(programs) -> pd.DataFrame:
-    rows = []
+def _programs_table(programs, facts=None) -> pd.DataFrame:
+    """The programs table of the sides ``programs`` (ComputedProgram by (panel, side)), with
+    the ``facts`` (:class:`linesim.plant.accounts.ProgramFacts`) the plant recorded of them
+    (made from the programs where missing)."""
+    from linesim.plant.accounts import ProgramFacts
+
+    facts = facts or {}
+    rows, texts = [], []
     for (pid, side), c in sorted(programs.items()):
-        pr = c.program
-        rows.append((pid, side, pr.accepted, pr.reason, pr.n_patches, pr.duration, pr.method,
-                     c.wall_time, c.to_json()))
-    return pd.DataFrame(rows, columns=["panel", "side", "accepted", "reason", "n_patches",
-                                       "predicted_duration", "method", "wall_time", "program"])
+        f = facts.get((pid, side)) or ProgramFacts.of(c.program)
+        rows.append((pid, side, f.accepted, f.reason, f.n_patches, f.duration, f.method,
+                     c.wall_time))
+        texts.append(c.to_json())
+    df = pd.DataFrame(rows, columns=["panel", "side", "accepted", "reason", "n_patches",
+                                     "predicted_duration", "method", "wall_time"])
+    # the programs' JSON as an object column of the texts the run holds already: pandas'
+    # text dtype would copy them (an 8 h shift: 14 MB of JSON, 43 MB as that column)
+    df["program"] = pd.Series(np.array(texts, dtype=object), dtype=object)
+    return df
 
 
 def _progress(progress) -> Callable[[str, float, float], None] | None:

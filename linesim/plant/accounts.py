@@ -7,14 +7,16 @@ rework + in process) are checked against a census of what the stations physicall
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from linesim.config import ControlParams, RobotConfig
 from linesim.optimize import Program
 from linesim.panels.stock import PanelSummary
 from linesim.record.probes import Detail
 
-__all__ = ["ConservationError", "Ledger", "PanelState", "predicted_time"]
+__all__ = ["ConservationError", "Ledger", "PanelState", "Patches", "ProgramFacts",
+           "predicted_time"]
 
 
 class ConservationError(AssertionError):
@@ -23,10 +25,14 @@ class ConservationError(AssertionError):
 
 @dataclass(eq=False)
 class PanelState:
-    """Where a panel is and what happened to it."""
+    """Where a panel is and what happened to it.
+
+    ``programs``: the parsed program of each side while the panel is in the plant (then only
+    its patch count, :class:`Patches`); ``facts``: what the results' programs table records
+    of each side's program."""
 
     panel: PanelSummary
-    programs: dict[str, Program]
+    programs: dict[str, Program | Patches]
     predicted: float
     corrupt: bool = False
     location: str = "inbound"
@@ -35,6 +41,33 @@ class PanelState:
     fate: str | None = None  # outbound | reject | rework
     reason: Detail | None = None
     line: str | None = None
+    facts: dict[str, ProgramFacts] = field(default_factory=dict)
+
+    def done(self) -> None:
+        """The plant is done with the panel: keep only the patch count of its programs (a
+        run does not hold every panel's moves for its whole horizon)."""
+        self.programs = {side: Patches(p.n_patches) for side, p in self.programs.items()}
+
+
+class Patches(NamedTuple):
+    """What the record keeps of a finished panel side's program."""
+
+    n_patches: int
+
+
+class ProgramFacts(NamedTuple):
+    """What a run records of a side's program beside its JSON (the programs table)."""
+
+    accepted: bool
+    reason: str | None
+    n_patches: int
+    duration: float
+    method: str | None
+
+    @classmethod
+    def of(cls, program: Program) -> ProgramFacts:
+        return cls(program.accepted, program.reason, program.n_patches, program.duration,
+                   program.method)
 
 
 @dataclass

@@ -133,6 +133,7 @@ class Plant:
     def finish(self, state: PanelState, fate: str, reason: Detail | None) -> None:
         state.fate, state.reason, state.finished = fate, reason, self.env.now
         state.location = fate
+        state.done()
         self.ledger.in_process -= 1
         if fate == "outbound":
             self.ledger.out += 1

@@ -44,12 +44,15 @@ class KnowledgeRepository:
     def bind(self, env: simpy.Environment, log: EventLog) -> None:
         self.env, self.log = env, log
 
-    def compute_time(self, panel: PanelSummary, side: str, computed: ComputedProgram) -> float:
-        """The time [s] the stack takes for one side, as the plant experiences it."""
+    def compute_time(self, panel: PanelSummary, side: str, computed: ComputedProgram,
+                     n_patches: int | None = None) -> float:
+        """The time [s] the stack takes for one side, as the plant experiences it
+        (``n_patches``: the program's patches, if the caller has them parsed)."""
         c = self.cfg
         if c.compute == "measured":
             return computed.wall_time
-        n_patches = computed.program.n_patches
+        if n_patches is None:
+            n_patches = computed.program.n_patches
         return (c.base_time + c.per_defect_time * len(panel.side(side))
                 + c.per_patch_time * n_patches)
 
@@ -61,7 +64,7 @@ class KnowledgeRepository:
         t = now
         for side, prog in programs.items():
             comp = computed[(panel.id, side)]
-            t += self.compute_time(panel, side, comp)
+            t += self.compute_time(panel, side, comp, prog.n_patches)
             self._ready[(panel.id, side)] = t
             self.db.execute(
                 "INSERT OR REPLACE INTO programs VALUES "

@@ -19,11 +19,12 @@ import simpy
 
 from linesim.config import ControlParams, RobotConfig
 from linesim.config.plant import ScannerConfig, SourceConfig
+from linesim.optimize import Program
 from linesim.panels.stock import PanelSummary
-from linesim.plant.accounts import PanelState, predicted_time
+from linesim.plant.accounts import PanelState, ProgramFacts, predicted_time
 from linesim.plant.buffer import Buffer
 from linesim.plant.faults import Availability
-from linesim.plant.programs import ProgramSource
+from linesim.plant.programs import ComputedProgram, ProgramSource
 from linesim.plant.repository import KnowledgeRepository
 from linesim.plant.station import Accounts, Inbox
 from linesim.record.probes import CORRUPT_SCAN, Rejected
@@ -103,7 +104,10 @@ class Scanner:
             self.scanning += 1
             state.scanned = env.now
             computed = self.programs.get(state.panel.id)
-            state.programs = {side: c.program for side, c in computed.items()}
+            # parsed for the panel's time in the plant only (the state drops the moves when
+            # the panel leaves; the provider keeps the JSON, not a parse of it)
+            state.programs = {side: _parsed(c) for side, c in computed.items()}
+            state.facts = {side: ProgramFacts.of(p) for side, p in state.programs.items()}
             state.predicted = predicted_time(state.programs, self.robot, self.control)
             acc.move(state, "scanner")
             av.state(env.now, 1, "scanning", state.panel.id)
@@ -131,3 +135,11 @@ class Scanner:
         self.to_buffer -= 1
         self.buffer.add(state, state.predicted)
         self.accounts.move(state, "buffer")
+
+
+def _parsed(computed: ComputedProgram) -> Program:
+    """The program of ``computed``, parsed from its JSON into a new object if it has one
+    (not kept by ``computed``), else the program it holds."""
+    if computed.json:
+        return ComputedProgram.from_json(computed.json, computed.wall_time).program
+    return computed.program

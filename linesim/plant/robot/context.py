@@ -39,7 +39,7 @@ class RobotContext(Protocol):
     on_leave: Callable[[RobotJob], Any] | None
     #: panels diverted to rework on this robot, and those that have left it
     diverted: list[str]
-    finished: list[PanelOnLine]
+    finished: int
     #: the panels downstream of XY-Table 1 (XY-Table 2's, Conveyor 2's) moved on
     downstream: Signal
     #: a panel has left the robot

@@ -66,7 +66,7 @@ class Conveyor2:
         self.panels.remove(panel)
         self.place.release(req)
         panel.left = r.env.now
-        r.finished.append(panel)
+        r.finished += 1
         r.log.event(r.env.now, r.name, "leave", panel.id)
         job = panel.job
         r.log.add("sides", panel=job.panel, side=job.side, station=r.name, length=job.length,

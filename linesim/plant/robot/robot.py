@@ -114,7 +114,8 @@ class Robot:
         self.on_move_out = on_move_out
         self.on_leave = on_leave
         self.diverted: list[str] = []
-        self.finished: list[PanelOnLine] = []
+        #: panels that have left the robot (a count: a shift's panels are not held)
+        self.finished = 0
         #: the panels downstream of XY-Table 1 moved on (XY-Table 2's, Conveyor 2's)
         self.downstream = Signal(env)
         #: a panel has left the robot
@@ -238,14 +239,14 @@ def simulate_robot(
     stop = env.event()
 
     def _done() -> Generator:
-        yield from robot.left.until(lambda: len(robot.finished) == len(jobs))
+        yield from robot.left.until(lambda: robot.finished == len(jobs))
         stop.succeed()
 
     env.process(_done())
     with quiet_gc():
         env.run(until=stop if until is None else until)
     log.close(env.now)
-    if until is None and len(robot.finished) != len(jobs):
+    if until is None and robot.finished != len(jobs):
         raise RuntimeError(robot.describe_deadlock())
     return RobotRun(robot=robot, log=log, end=env.now)
 
