@@ -26,7 +26,7 @@ import numpy as np
 from linesim.config.control import ControlParams
 from linesim.control import _kernel as K
 from linesim.control import simulate_positioning
-from linesim.control._params import RESULT, TRACE, pack_settings
+from linesim.control._params import RESULT, TRACE
 from linesim.control.positioning import _action_inputs
 
 
@@ -50,10 +50,8 @@ def _moves(rng: np.random.Generator, mode: str, n: int) -> list[tuple]:
 
 def _kernel_args(mode: str, params: ControlParams, start, goal, mass: float, length: float):
     """The kernel's settings and action records of one move, nominal draws (no rng)."""
-    settings, normal, high = pack_settings(params)
-    action = _action_inputs(mode, start[0], start[1], goal[0], goal[1], mass, length, params,
-                            normal, high, None)
-    return settings, action
+    return _action_inputs(mode, start[0], start[1], goal[0], goal[1], mass, length, params,
+                          None)
 
 
 def bench_modes(n: int, seed: int) -> None:

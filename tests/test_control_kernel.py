@@ -28,7 +28,13 @@ from linesim.control._params import (
     pack_model,
     pack_settings,
 )
-from linesim.control._trajectory import TRAJECTORY, trajectory_plan, trajectory_sample
+from linesim.control._trajectory import (
+    TRAJECTORY,
+    sample_kernel,
+    trajectory_plan,
+    trajectory_replan,
+    trajectory_sample,
+)
 from linesim.motion import p2p_trajectory
 
 # ---------------------------------------------------------------------------------------
@@ -152,7 +158,7 @@ def test_a_field_without_a_record_type_is_an_error_naming_it():
 
 def test_derived_settings_follow_the_models():
     params = ControlParams(actuator={"torque_limit_ratio": 1.5}, slip={"clamping_pressure": 0.5})
-    arr, normal, high = pack_settings(params)
+    arr = pack_settings(params)
     d = arr[0]["derived"]
     assert not arr.flags.writeable
     assert d["inertia_at_belt"] == pytest.approx(0.015 / 0.036**2)
@@ -161,8 +167,8 @@ def test_derived_settings_follow_the_models():
     assert d["encoder_step_x"] == pytest.approx(1 / 5.4e4)
     assert d["slip_cap"] == pytest.approx(0.006)
     # breakaway 40 % / 60 % of M_n at the belt (6.1)
-    assert normal[0] == pytest.approx(0.4 * 8.7 / 0.036) == d["belt_normal"][0]
-    assert high[0] == pytest.approx(0.6 * 8.7 / 0.036) == d["belt_high"][0]
+    assert d["belt_normal"][0] == pytest.approx(0.4 * 8.7 / 0.036)
+    assert d["belt_high"][0] == pytest.approx(0.6 * 8.7 / 0.036)
     assert tuple(d["slide"]) == (14.0, 11.2, 0.01, 112.0)
 
 
@@ -398,3 +404,81 @@ def test_the_record_types_are_aligned_structs():
     # numba reads the records in place: every nested record is an aligned struct
     for dt in (SETTINGS, TABLE, C.CAMERA, TRAJECTORY):
         assert dt.isalignedstruct
+
+
+def test_trajectory_record_samples_bit_for_bit_like_the_motion_kernel():
+    # the stored phase states reproduce sample_kernel exactly, also for trajectories
+    # re-planned from a sampled state (Algorithm 6 line 8) and after their end
+    rng = np.random.default_rng(11)
+    tr = np.zeros(1, TRAJECTORY)[0]
+    for _ in range(40):
+        x0, x1 = rng.uniform(-0.5, 1.5, 2)
+        assert trajectory_plan(tr, 0.0, x0, 0.0, 0.0, x1, 1.0, 7.898, 394.9) >= 0
+        t_up = rng.uniform(0.0, tr["duration"])
+        x, v, a = trajectory_sample(tr, t_up)
+        assert trajectory_replan(tr, t_up, x, v, a, x1 + rng.uniform(-0.01, 0.01), 1.0, 7.898,
+                                 394.9) >= 0
+        for t in np.concatenate([[t_up - 1e-3, t_up], t_up + rng.uniform(0, 2.0, 200)]):
+            ref = sample_kernel(tr["x0"], tr["v0"], tr["a0"], tr["jerks"], tr["durations"],
+                                t - t_up)[:3]
+            assert trajectory_sample(tr, t) == ref
+
+
+@settings(max_examples=300, deadline=None)
+@given(w=st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3),
+       om=st.lists(st.floats(3.0, 32.0), min_size=3, max_size=3),
+       ph=st.lists(st.floats(0.0, 6.3), min_size=3, max_size=3),
+       ratio=st.floats(0.0, 1.0), t=st.floats(0.0, 10.0), a_t=st.sampled_from([0.0, -0.0, 2.5]),
+       v_t=st.floats(-1.0, 1.0), load=st.floats(0.1, 4.0))
+def test_slip_rate_law_equals_its_formula_bit_for_bit(w, om, ph, ratio, t, a_t, v_t, load):
+    # u = -c a_t load (1 + r noise), c = g_a w + g_b (1 - w), w = (1 + tanh(a v / b)) / 2,
+    # evaluated plainly in Python; the kernel skips the sines while a_t = 0 (same zero)
+    blend = 0.05
+    w_ref = 0.5 * (1.0 + math.tanh(a_t * v_t / blend))
+    assert P.slip_blend(a_t, v_t, blend) == w_ref
+    gain = 1e-3 * w_ref + 2e-3 * (1.0 - w_ref)
+    noise = 0.0
+    for k in range(3):
+        noise += w[k] * math.sin(om[k] * t + ph[k])
+    ref = -gain * a_t * load * (1.0 + ratio * noise)
+    bound = ratio * sum(abs(x) for x in w)
+    u = P.slip_rate_law(1e-3, 2e-3, np.array(w), np.array(om), np.array(ph), w_ref, load,
+                        ratio, bound, t, a_t)
+    assert u == ref and math.copysign(1.0, u) == math.copysign(1.0, ref)
+
+
+def test_action_draws_are_the_stream_of_one_call_per_quantity():
+    # the per-action draws come in three calls of the generator; they equal those of one
+    # numpy call per quantity (uniform(lo, hi) = lo + (hi - lo) random())
+    from linesim.control.positioning import _action_inputs
+
+    params = ControlParams(camera={"dropout": 0.2}, friction_x={"table2_scale": 1.25})
+    d = pack_settings(params)[0]["derived"]
+    normal, high = tuple(d["belt_normal"]), tuple(d["belt_high"])
+    for seed in range(30):
+        for mode in ("table1", "coupled"):
+            a = _action_inputs(mode, 0.1, 0.2, 0.5, 0.3, 12.0, 2.0, params,
+                               np.random.default_rng(seed))[1][0]
+            rng = np.random.default_rng(seed)
+            high_draw = rng.random(2) < params.friction_x.high_breakaway_probability
+            gains = np.exp(params.slip.variation * rng.standard_normal((2, 2)))
+            if mode == "coupled":
+                gains[1] = gains[0]
+            weights = rng.standard_normal((2, 3)) / np.sqrt(3.0)
+            omega = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
+            phase = rng.uniform(0.0, 2 * np.pi, (2, 3))
+            cam_phase = rng.uniform(0.0, params.camera.sample_time)
+            cam_seed = rng.integers(2**53)
+            tab = a["tables"]
+            for i, scale in enumerate((1.0, 1.25)):
+                f = high if high_draw[i] else normal
+                assert (tab[i]["breakaway"], tab[i]["coulomb"], tab[i]["viscous"]) == (
+                    f[0] * scale, f[1] * scale, f[3] * scale)
+                assert tab[i]["gain_accel"] == params.slip.gain_accel * gains[i, 0]
+                assert tab[i]["gain_brake"] == params.slip.gain_brake * gains[i, 1]
+            assert np.array_equal(tab["noise_weight"], weights)
+            assert np.array_equal(tab["noise_omega"], omega)
+            assert np.array_equal(tab["noise_phase"], phase)
+            assert a["camera_phase"] == cam_phase and a["camera_seed"] == cam_seed
+            assert a["camera_dropout"] == 0.2
+            assert a["slip_load"] == 12.0 / (10.0 * 1.0 * (2 if mode == "coupled" else 1))

@@ -59,13 +59,14 @@ from linesim.control._controller import (
     slave_inputs,
     velocity_pi,
 )
-from linesim.control._params import TRACE_COLUMNS, literal_code
+from linesim.control._params import ACTION, TRACE_COLUMNS, literal_code, pack_action
 from linesim.control._plant import (
     actuator_lag,
     karnopp,
     lateral_compliant_step,
     lateral_rigid_step,
     longitudinal_step,
+    slip_blend,
     slip_rate_law,
     slip_step,
 )
@@ -76,7 +77,8 @@ from linesim.control._trajectory import (
     trajectory_sample,
 )
 
-__all__ = ["OK", "PLAN_FAILED", "TIMEOUT", "TRACE_COLUMNS", "karnopp", "run_action"]
+__all__ = ["OK", "PLAN_FAILED", "TIMEOUT", "TRACE_COLUMNS", "karnopp", "run_action",
+           "run_drawn_action"]
 
 # status codes
 OK = 0
@@ -232,6 +234,12 @@ def run_action(settings, action, record: bool, trace, result) -> int:
     alpha_y = 1.0 - np.exp(-dt / s.actuator.time_constant_y)
     slip_on = has_panel and sl.enabled and der.slip_cap > 0.0
     cap = der.slip_cap
+    noise_bound = np.zeros(2)  # see slip_rate_law
+    for i in range(2):
+        w_abs = 0.0
+        for j in range(3):
+            w_abs += abs(tab[i].noise_weight[j])
+        noise_bound[i] = sl.noise_ratio * w_abs
     cam_on = has_panel and cam.enabled
     tol = act.tolerance
     q_x = der.encoder_step_x
@@ -421,12 +429,13 @@ def run_action(settings, action, record: bool, trace, result) -> int:
                     peak_m = max(peak_m, abs(m_act[i]))
                     peak_f = max(peak_f, abs(f_act[i]))
             if slip_on:
+                w = slip_blend(at, vt, sl.blend_power)
                 for i in range(2):
                     if i == master or coupled:
                         ti = tab[i]
                         u_s = slip_rate_law(ti.gain_accel, ti.gain_brake, ti.noise_weight,
-                                            ti.noise_omega, ti.noise_phase, sl.blend_power,
-                                            a.slip_load, sl.noise_ratio, t, at, vt)
+                                            ti.noise_omega, ti.noise_phase, w, a.slip_load,
+                                            sl.noise_ratio, noise_bound[i], t, at)
                         sl_s[i], sl_sd[i], _, eps[i], eps_d[i], eps_dd[i] = slip_step(
                             sl_s[i], sl_sd[i], u_s, sl.filter_time, cap, dt)
             # x (5.4a, 5.4b)
@@ -460,3 +469,16 @@ def run_action(settings, action, record: bool, trace, result) -> int:
                  s.actuator.nominal_torque, s.actuator.nominal_force, k * nsub, status == OK,
                  max(tr_x.t0 + tr_x.duration, tr_y.duration), positioned, t_pos, rows)
     return status
+
+
+@njit(cache=True)
+def run_drawn_action(settings, mode: int, x_start: float, y_start: float, x_goal: float,
+                     y_goal: float, panel_mass: float, panel_length: float, drawn: bool,
+                     high_draw, gains, normals, uniforms, seed: np.uint64, record: bool,
+                     trace, result) -> int:
+    """:func:`run_action` of the action that :func:`._params.pack_action` packs from these
+    inputs and draws (one call from Python per action)."""
+    action = np.empty(1, dtype=ACTION)
+    pack_action(settings, action, mode, x_start, y_start, x_goal, y_goal, panel_mass,
+                panel_length, drawn, high_draw, gains, normals, uniforms, seed)
+    return run_action(settings, action, record, trace, result)

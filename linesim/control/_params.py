@@ -39,6 +39,7 @@ from functools import cache, lru_cache
 from typing import Annotated, Any, Literal, get_args, get_origin
 
 import numpy as np
+from numba import njit
 from pydantic import BaseModel
 
 from linesim.config.control import ControlParams
@@ -54,6 +55,7 @@ __all__ = [
     "TRACE_COLUMNS",
     "literal_code",
     "model_dtype",
+    "pack_action",
     "pack_model",
     "pack_settings",
 ]
@@ -198,11 +200,8 @@ TRACE = np.dtype([(c, np.float64) for c in TRACE_COLUMNS])
 
 
 @lru_cache(maxsize=64)
-def pack_settings(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...],
-                                                  tuple[float, ...]]:
-    """``params`` as the kernel's settings (a read-only 1-element :data:`SETTINGS` array),
-    with the belt friction coefficients ``(F_s, F_c, v_s, d)`` at the normal and at the high
-    breakaway (the per-action draw picks one)."""
+def pack_settings(params: ControlParams) -> np.ndarray:
+    """``params`` as the kernel's settings: a read-only 1-element :data:`SETTINGS` array."""
     arr = np.zeros(1, SETTINGS)
     rec = arr[0]
     pack_model(params, rec)
@@ -215,10 +214,87 @@ def pack_settings(params: ControlParams) -> tuple[np.ndarray, tuple[float, ...],
     d["encoder_step_x"] = 1.0 / c.encoder_resolution_x
     d["encoder_step_y"] = 1.0 / c.encoder_resolution_y
     d["slip_cap"] = sl.max_slip / sl.clamping_pressure
-    normal = belt_coefficients(fr, tb, ac, fr.breakaway_ratio)
-    high = belt_coefficients(fr, tb, ac, fr.breakaway_ratio_high)
-    d["belt_normal"] = normal
-    d["belt_high"] = high
+    d["belt_normal"] = belt_coefficients(fr, tb, ac, fr.breakaway_ratio)
+    d["belt_high"] = belt_coefficients(fr, tb, ac, fr.breakaway_ratio_high)
     d["slide"] = slide_coefficients(params.friction_y)
     arr.flags.writeable = False
-    return arr, normal, high
+    return arr
+
+
+#: Bounds of the per-action draws of the slip noise (:class:`SlipParams`): angular
+#: frequencies uniform in 0.5-5 Hz, phases uniform in [0, 2 pi) (assumption).
+NOISE_OMEGA = (2 * np.pi * 0.5, 2 * np.pi * 5.0)
+NOISE_PHASE = (0.0, 2 * np.pi)
+#: Normal draws per action: the lognormal slip gains (2 tables x accelerating, braking)
+#: and the noise weights (2 tables x 3).
+N_NORMAL = 10
+#: Uniform draws per action: the noise frequencies and phases (2 x 3 each), and the camera
+#: clock's phase when it is random.
+N_UNIFORM = 12
+
+
+@njit(cache=True)
+def pack_action(settings, action, mode: int, x_start: float, y_start: float, x_goal: float,
+                y_goal: float, panel_mass: float, panel_length: float, drawn: bool, high_draw,
+                gains, normals, uniforms, seed: np.uint64) -> None:
+    """Fill the 1-element :data:`ACTION` array ``action`` from the inputs of one action, the
+    settings (a 1-element :data:`SETTINGS` array) and the caller's draws (``drawn``;
+    otherwise the nominal values: the normal breakaway, the nominal slip gains, no noise,
+    the camera clock at phase 0, no lost samples).
+
+    The draws, made by the caller in this order from its generator: ``high_draw`` (2
+    uniforms: the high breakaway with ``friction_x.high_breakaway_probability`` per table,
+    6.1), ``gains`` (the lognormal gain factors ``exp(variation N)`` of the first 4
+    normals), ``normals`` (:data:`N_NORMAL`: the last 6, divided by sqrt(3), are the slip
+    noise's weights), ``uniforms`` (:data:`N_UNIFORM`: its frequencies and phases, ``lo +
+    (hi - lo) u`` as numpy's ``uniform(lo, hi)``; one more for a random camera phase in
+    ``[0, camera.sample_time)``), ``seed`` of the lost-sample stream (used when
+    ``camera.dropout > 0``).
+    """
+    s = settings[0]
+    a = action[0]
+    sl, fr, cam, der = s.slip, s.friction_x, s.camera, s.derived
+    coupled = mode == 2  # _kernel.MODE_COUPLED
+    a.mode = mode
+    a.x_start = x_start
+    a.y_start = y_start
+    a.x_goal = x_goal
+    a.y_goal = y_goal
+    a.panel_mass = panel_mass
+    a.panel_length = panel_length
+    a.slip_load = panel_mass / (sl.reference_mass * sl.clamping_pressure * (2 if coupled else 1))
+    a.camera_phase = 0.0
+    a.camera_dropout = 0.0
+    a.camera_seed = 0
+    w_lo, w_hi = NOISE_OMEGA
+    p_lo, p_hi = NOISE_PHASE
+    root3 = np.sqrt(3.0)
+    for i in range(2):
+        t = a.tables[i]
+        high = drawn and high_draw[i] < fr.high_breakaway_probability
+        f = der.belt_high if high else der.belt_normal
+        scale = fr.table2_scale if i == 1 else 1.0
+        t.breakaway = f[0] * scale
+        t.coulomb = f[1] * scale
+        t.viscous = f[3] * scale
+        # one panel clamped by both belts slips against both alike (the belts run at the
+        # same speed, 6.2); only the band-limited noise differs between them
+        g = 0 if coupled else i
+        t.gain_accel = sl.gain_accel * (gains[2 * g] if drawn else 1.0)
+        t.gain_brake = sl.gain_brake * (gains[2 * g + 1] if drawn else 1.0)
+        for k in range(3):
+            if drawn:
+                t.noise_weight[k] = normals[4 + 3 * i + k] / root3
+                t.noise_omega[k] = w_lo + (w_hi - w_lo) * uniforms[3 * i + k]
+                t.noise_phase[k] = p_lo + (p_hi - p_lo) * uniforms[6 + 3 * i + k]
+            else:
+                t.noise_weight[k] = 0.0
+                t.noise_omega[k] = 0.0
+                t.noise_phase[k] = 0.0
+    if drawn:
+        if uniforms.shape[0] > N_UNIFORM:
+            a.camera_phase = 0.0 + (cam.sample_time - 0.0) * uniforms[N_UNIFORM]
+        if cam.dropout > 0.0:
+            # drawn only when the fault is on, so fault-free runs keep their random streams
+            a.camera_dropout = cam.dropout
+            a.camera_seed = seed

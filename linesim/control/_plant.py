@@ -4,7 +4,8 @@ and the mechanics of the tables and the panel (5.1-5.4, 6.1; compiled helpers of
 
 Actuators: first-order lag ``T M_dot = M_cmd - M`` (Symbols chapter), integrated exactly
 over a step (:func:`actuator_lag`).  Slip: the assumed C2 law of
-:class:`~linesim.config.control.SlipParams` (:func:`slip_rate_law`, :func:`slip_step`).
+:class:`~linesim.config.control.SlipParams` (:func:`slip_blend`, :func:`slip_rate_law`,
+:func:`slip_step`).
 Friction: the kinetic characteristic of :mod:`.friction` with stiction after Karnopp
 (:func:`karnopp`).  Mechanics: (5.4a)-(5.4c) in x (:func:`longitudinal_step`) and y
 (:func:`lateral_rigid_step`), or the optional lateral spring-damper
@@ -48,14 +49,41 @@ def karnopp(v: float, f_ext: float, f_kin: float, f_cap: float, mass: float,
     return vn, a
 
 
+#: A per-table bound ``noise_ratio sum_k |w_k|`` below which ``1 + noise_ratio noise`` is
+#: positive whatever the phases (with a margin far above round-off); see
+#: :func:`slip_rate_law`.
+NOISE_POSITIVE = 1.0 - 1e-6
+
+
+@njit(cache=True)
+def slip_blend(a_t: float, v_t: float, blend: float) -> float:
+    """The weight ``w = (1 + tanh(a_t v_t / blend)) / 2`` of the accelerating slip gain: 1
+    accelerating, 0 braking (:class:`~linesim.config.control.SlipParams`); the same for
+    every belt of one step.  ``a_t v_t = 0`` gives ``w = 1/2`` exactly (``tanh(±0) = ±0``)
+    without evaluating tanh."""
+    x = a_t * v_t / blend
+    if x == 0.0:
+        return 0.5
+    return 0.5 * (1.0 + np.tanh(x))
+
+
 @njit(cache=True)
 def slip_rate_law(gain_accel: float, gain_brake: float, noise_weight, noise_omega,
-                  noise_phase, blend: float, load: float, noise_ratio: float, t: float,
-                  a_t: float, v_t: float) -> float:
-    """Commanded slip rate u [m/s] of one belt at ``t`` under the reference ``(v_t, a_t)``
-    (the assumed law of :class:`~linesim.config.control.SlipParams`)."""
-    w = 0.5 * (1.0 + np.tanh(a_t * v_t / blend))  # 1 accelerating, 0 braking
+                  noise_phase, w: float, load: float, noise_ratio: float,
+                  noise_bound: float, t: float, a_t: float) -> float:
+    """Commanded slip rate u [m/s] of one belt at ``t`` under the reference acceleration
+    ``a_t`` with the blend ``w`` (:func:`slip_blend`; the assumed law of
+    :class:`~linesim.config.control.SlipParams`).
+
+    ``u = -c a_t load (1 + noise_ratio noise)``.  While ``a_t = 0`` (cruise, rest: half
+    the steps of an action) u is a zero whose sign is that of ``-c a_t load`` as long as
+    ``1 + noise_ratio noise > 0``, which ``noise_bound = noise_ratio sum |w_k| <
+    NOISE_POSITIVE`` guarantees; the three sines are then not evaluated (the same value,
+    bit for bit).
+    """
     gain = gain_accel * w + gain_brake * (1.0 - w)
+    if a_t == 0.0 and noise_bound < NOISE_POSITIVE:
+        return -gain * a_t * load * 1.0
     noise = 0.0
     for k in range(3):
         noise += noise_weight[k] * np.sin(noise_omega[k] * t + noise_phase[k])

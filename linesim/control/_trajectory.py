@@ -8,6 +8,13 @@ jerks, durations, t) -> (x, v, a, j)`` evaluates it at ``t`` [s] after its start
 Both live in :mod:`linesim.motion`.  Here one axis's current trajectory is a
 :data:`TRAJECTORY` record: where and when it started, its phases and its end point, which
 :func:`trajectory_replan` moves (Algorithm 6, lines 8-9).
+
+The loop samples the reference every T_s, about a thousand times per trajectory.
+``sample_kernel`` integrates from the initial state through every phase before ``t`` at
+each call; :func:`trajectory_plan` therefore stores the state at the start of every phase
+and at the end, integrated exactly as ``sample_kernel`` integrates them (the same steps,
+the same round-off snapping), so that :func:`trajectory_sample` evaluates one polynomial
+and returns what ``sample_kernel`` returns, bit for bit.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from linesim.motion import plan_kernel, sample_kernel
+from linesim.motion.kernel import N_PHASES, REST_TOL_A, REST_TOL_V, _snap_acc, _step
 
 __all__ = ["TRAJECTORY", "plan_kernel", "sample_kernel", "trajectory_plan",
            "trajectory_replan", "trajectory_sample"]
@@ -28,9 +36,37 @@ TRAJECTORY = np.dtype([
     ("a0", np.float64),
     ("target", np.float64),  # end point [m]
     ("duration", np.float64),  # [s]
-    ("jerks", np.float64, (7,)),  # phases: jerk [m/s^3] and duration [s] (plan_kernel)
-    ("durations", np.float64, (7,)),
+    ("jerks", np.float64, (N_PHASES,)),  # phases: jerk [m/s^3] and duration [s]
+    ("durations", np.float64, (N_PHASES,)),
+    ("phase_x", np.float64, (N_PHASES,)),  # state at the start of each phase
+    ("phase_v", np.float64, (N_PHASES,)),
+    ("phase_a", np.float64, (N_PHASES,)),
+    ("end_x", np.float64),  # state at and after the end (at rest)
+    ("end_v", np.float64),
+    ("end_a", np.float64),
 ], align=True)
+
+
+@njit(cache=True)
+def _phase_states(tr) -> None:
+    """Fill the phase-start and end states of ``tr`` as ``sample_kernel`` integrates them."""
+    x, v, a = tr.x0, tr.v0, tr.a0
+    a_seen = abs(a)
+    for k in range(N_PHASES):
+        tr.phase_x[k] = x
+        tr.phase_v[k] = v
+        tr.phase_a[k] = a
+        tk = tr.durations[k]
+        if tk <= 0.0:
+            continue
+        x, v, a = _step(x, v, a, tr.jerks[k], tk)
+        a, a_seen = _snap_acc(a, a_seen)
+    if abs(v) <= REST_TOL_V and abs(a) <= REST_TOL_A:
+        v = 0.0
+        a = 0.0
+    tr.end_x = x
+    tr.end_v = v
+    tr.end_a = a
 
 
 @njit(cache=True)
@@ -48,15 +84,26 @@ def trajectory_plan(tr, t0: float, x0: float, v0: float, a0: float, target: floa
     tr.a0 = a0
     tr.target = target
     tr.duration = tr.durations.sum()
+    _phase_states(tr)
     return status
 
 
 @njit(cache=True)
 def trajectory_sample(tr, t: float) -> tuple[float, float, float]:
     """Reference ``(x, v, a)`` of ``tr`` at the action's time ``t`` [s] (Algorithm 6, lines
-    11-13: the generator sampled every T_s)."""
-    x, v, a, _ = sample_kernel(tr.x0, tr.v0, tr.a0, tr.jerks, tr.durations, t - tr.t0)
-    return x, v, a
+    11-13: the generator sampled every T_s); equal to ``sample_kernel``'s."""
+    t = t - tr.t0
+    if t < 0.0:
+        return tr.x0, tr.v0, tr.a0
+    for k in range(N_PHASES):
+        tk = tr.durations[k]
+        if tk <= 0.0:
+            continue
+        if t < tk:
+            x, v, a = _step(tr.phase_x[k], tr.phase_v[k], tr.phase_a[k], tr.jerks[k], t)
+            return x, v, a
+        t -= tk
+    return tr.end_x, tr.end_v, tr.end_a
 
 
 @njit(cache=True)

@@ -61,7 +61,16 @@ import pandas as pd
 
 from linesim.config.control import FIDELITIES, ControlParams, Fidelity, Mode
 from linesim.control import _kernel as K
-from linesim.control._params import ACTION, RESULT, TRACE, TRACE_COLUMNS, pack_settings
+from linesim.control._params import (
+    ACTION,
+    N_NORMAL,
+    N_UNIFORM,
+    RESULT,
+    TRACE,
+    TRACE_COLUMNS,
+    pack_action,
+    pack_settings,
+)
 from linesim.motion import p2p_duration_scalar
 
 _MODES = {
@@ -133,52 +142,46 @@ def _check_point(name: str, value: Any) -> tuple[float, float]:
     return x, y
 
 
+#: Placeholders of the draws of an action without a generator, and the trace of an action
+#: that records none (never written).
+_NO_DRAWS = np.zeros(N_UNIFORM + 1)
+_NO_SEED = np.uint64(0)
+_NO_TRACE = np.empty(1, TRACE)
+_SEED_RANGE = 2**53
+
+
+def _draws(params: ControlParams, rng: np.random.Generator | None
+           ) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.uint64]:
+    """The per-action draws from ``rng`` (see :func:`._params.pack_action`), in the
+    generator's order: per table whether the breakaway is the high one (6.1), the lognormal
+    slip gains (accelerating, braking; one pair for both belts while coupled) and the slip
+    noise's weights, frequencies and phases (:class:`SlipParams`), the camera clock's phase
+    (``CameraParams.random_phase``), the lost-sample stream's seed (only when
+    ``CameraParams.dropout > 0``).  Three calls of the generator, ``random``,
+    ``standard_normal``, ``random`` (numpy's ``uniform(lo, hi)`` is ``lo + (hi - lo)``
+    times ``random()``): the stream of one call per quantity.  Without ``rng``, none."""
+    if rng is None:
+        return False, _NO_DRAWS, _NO_DRAWS, _NO_DRAWS, _NO_DRAWS, _NO_SEED
+    cam = params.camera
+    high_draw = rng.random(2)
+    normals = rng.standard_normal(N_NORMAL)
+    gains = np.exp(params.slip.variation * normals[:4])
+    uniforms = rng.random(N_UNIFORM + 1 if cam.random_phase else N_UNIFORM)
+    seed = np.uint64(rng.integers(_SEED_RANGE)) if cam.dropout > 0.0 else _NO_SEED
+    return True, high_draw, gains, normals, uniforms, seed
+
+
 def _action_inputs(mode: Mode, x0: float, y0: float, x1: float, y1: float,
                    panel_mass: float, panel_length: float, params: ControlParams,
-                   normal: tuple[float, ...], high: tuple[float, ...],
-                   rng: np.random.Generator | None) -> np.ndarray:
-    """The kernel's inputs of one action (a 1-element :data:`._params.ACTION` array), with
-    the per-action draws from ``rng`` (nominal values without one)."""
-    action = np.zeros(1, ACTION)
-    a = action[0]
-    a["mode"] = _MODES[mode]
-    a["x_start"], a["y_start"], a["x_goal"], a["y_goal"] = x0, y0, x1, y1
-    a["panel_mass"] = panel_mass
-    a["panel_length"] = panel_length
-    sl, fr, cam = params.slip, params.friction_x, params.camera
-    n_belts = 2 if mode == "coupled" else 1
-    a["slip_load"] = panel_mass / (sl.reference_mass * sl.clamping_pressure * n_belts)
-    tab = a["tables"]
-    scale = (1.0, fr.table2_scale)
-    gains = np.ones((2, 2))
-    if rng is not None:
-        high_draw = rng.random(2) < fr.high_breakaway_probability
-        gains = np.exp(sl.variation * rng.standard_normal((2, 2)))
-        if mode == "coupled":
-            # one panel clamped by both belts slips against both alike (the belts run at
-            # the same speed, 6.2); only the band-limited noise differs between them
-            gains[1] = gains[0]
-        tab["noise_weight"] = rng.standard_normal((2, 3)) / np.sqrt(3.0)
-        tab["noise_omega"] = rng.uniform(2 * np.pi * 0.5, 2 * np.pi * 5.0, (2, 3))
-        tab["noise_phase"] = rng.uniform(0.0, 2 * np.pi, (2, 3))
-        phase = rng.uniform(0.0, cam.sample_time) if cam.random_phase else 0.0
-    else:
-        high_draw = np.zeros(2, dtype=bool)
-        phase = 0.0
-    a["camera_phase"] = phase
-    if cam.dropout > 0.0 and rng is not None:
-        # drawn only when the fault is on, so fault-free runs keep their random streams
-        a["camera_dropout"] = cam.dropout
-        a["camera_seed"] = rng.integers(2**53)
-    for i in range(2):
-        f_s, f_c, _, d = high if high_draw[i] else normal
-        tab[i]["breakaway"] = f_s * scale[i]
-        tab[i]["coulomb"] = f_c * scale[i]
-        tab[i]["viscous"] = d * scale[i]
-        tab[i]["gain_accel"] = sl.gain_accel * gains[i, 0]
-        tab[i]["gain_brake"] = sl.gain_brake * gains[i, 1]
-
-    return action
+                   rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's settings and inputs of one action (1-element :data:`._params.SETTINGS`
+    and :data:`._params.ACTION` arrays), with the per-action draws from ``rng`` (nominal
+    values without one; :func:`_draws`)."""
+    settings = _settings(params)
+    action = np.empty(1, ACTION)
+    pack_action(settings, action, _MODES[mode], x0, y0, x1, y1, panel_mass, panel_length,
+                *_draws(params, rng))
+    return settings, action
 
 
 def simulate_positioning(
@@ -248,38 +251,48 @@ def simulate_positioning(
             trajectory_time=t_traj, positioned_time=t_traj, steps=0,
         )
 
-    settings, normal, high = pack_settings(params)
-    action = _action_inputs(mode, x0, y0, x1, y1, panel_mass, panel_length, params, normal,
-                            high, rng)
-    ts = params.controller.sample_time
-    n_rows = int(np.floor(act.max_duration / ts + 0.5)) + 2 if record else 1
-    trace = np.empty(n_rows, TRACE)
-    result = np.zeros(1, RESULT)
-    status = K.run_action(settings, action, record, trace, result)
+    if record:
+        ts = params.controller.sample_time
+        trace = np.empty(int(np.floor(act.max_duration / ts + 0.5)) + 2, TRACE)
+    else:
+        trace = _NO_TRACE
+    result = np.empty(1, RESULT)
+    status = K.run_drawn_action(_settings(params), _MODES[mode], x0, y0, x1, y1, panel_mass,
+                                panel_length, *_draws(params, rng), record, trace, result)
     if status < 0:
         raise ValueError(
             f"trajectory planning failed (status {status}) for the move from {start!r} to "
             f"{target!r} with limits x={params.limits.x.as_tuple()}, "
             f"y={params.limits.y.as_tuple()}"
         )
-    out = result[0]
+    (duration, error_x, error_y, updates, peak_m, peak_f, steps, confirmed, t_traj, t_pos,
+     rows) = result.item()
     df = None
     if record:
-        df = pd.DataFrame(trace[: int(out["rows"])])
+        df = pd.DataFrame(trace[:rows])
         df["updated"] = df["updated"] > 0.5
     return PositioningResult(
-        duration=float(out["duration"]),
-        error_x=float(out["error_x"]),
-        error_y=float(out["error_y"]),
-        updates=int(out["updates"]),
-        peak_torque_ratio=float(out["peak_torque_ratio"]),
-        peak_force_ratio=float(out["peak_force_ratio"]),
-        confirmed=bool(out["confirmed"]),
-        trajectory_time=float(out["trajectory_time"]),
-        positioned_time=float(out["positioned_time"]),
-        steps=int(out["steps"]),
-        trace=df,
+        duration=duration, error_x=error_x, error_y=error_y, updates=updates,
+        peak_torque_ratio=peak_m, peak_force_ratio=peak_f, confirmed=bool(confirmed),
+        trajectory_time=t_traj, positioned_time=t_pos, steps=steps, trace=df,
     )
+
+
+#: The packed settings of the ControlParams seen last, by identity (a plant passes the same
+#: few objects for every action; equal ones share :func:`pack_settings`'s cache).
+_PACKED: dict[int, tuple[ControlParams, np.ndarray]] = {}
+
+
+def _settings(params: ControlParams) -> np.ndarray:
+    """:func:`pack_settings` of ``params``."""
+    hit = _PACKED.get(id(params))
+    if hit is not None and hit[0] is params:
+        return hit[1]
+    if len(_PACKED) >= 64:
+        _PACKED.clear()
+    packed = pack_settings(params)
+    _PACKED[id(params)] = (params, packed)  # holds params: its id is not reused meanwhile
+    return packed
 
 
 _DEFAULT = ControlParams()
