@@ -59,7 +59,17 @@ from linesim.control._controller import (
     slave_inputs,
     velocity_pi,
 )
-from linesim.control._params import ACTION, TRACE_COLUMNS, literal_code, pack_action
+from linesim.control._params import (
+    ACTION,
+    MODE_COUPLED,
+    MODE_EMPTY1,
+    MODE_EMPTY2,
+    MODE_TABLE1,
+    MODE_TABLE2,
+    TRACE_COLUMNS,
+    literal_code,
+    pack_action,
+)
 from linesim.control._plant import (
     actuator_lag,
     karnopp,
@@ -77,19 +87,14 @@ from linesim.control._trajectory import (
     trajectory_sample,
 )
 
-__all__ = ["OK", "PLAN_FAILED", "TIMEOUT", "TRACE_COLUMNS", "karnopp", "run_action",
+__all__ = ["MODE_COUPLED", "MODE_EMPTY1", "MODE_EMPTY2", "MODE_TABLE1", "MODE_TABLE2", "OK",
+           "PLAN_FAILED", "TIMEOUT", "TRACE_COLUMNS", "karnopp", "run_action",
            "run_drawn_action"]
 
 # status codes
 OK = 0
 TIMEOUT = 1
 PLAN_FAILED = -1
-
-MODE_TABLE1 = 0
-MODE_TABLE2 = 1
-MODE_COUPLED = 2
-MODE_EMPTY1 = 3
-MODE_EMPTY2 = 4
 
 #: Margin [s] of the end of settling against round-off of ``k T_s`` (6.2).
 SETTLE_EPS = 1e-12

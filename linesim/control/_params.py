@@ -127,6 +127,14 @@ def pack_model(model: BaseModel, rec: Any) -> None:
             rec[name] = value
 
 
+#: Positioning modes (``ACTION.mode``): a table alone, both coupled through the panel, an
+#: empty table's lateral move (5.2.1).
+MODE_TABLE1 = 0
+MODE_TABLE2 = 1
+MODE_COUPLED = 2
+MODE_EMPTY1 = 3
+MODE_EMPTY2 = 4
+
 #: Quantities of the kernel that follow from several model fields (5.2.1, 6.1, ch. 6).
 DERIVED = np.dtype([
     ("inertia_at_belt", np.float64),  # J / r_r^2 [kg], one drivetrain seen at the belt
@@ -158,7 +166,7 @@ TABLE = np.dtype([
 
 #: The inputs of one action.
 ACTION = np.dtype([
-    ("mode", np.int64),  # _kernel.MODE_*
+    ("mode", np.int64),  # MODE_*
     ("x_start", np.float64),  # [m] panel front end (belt position for an empty table)
     ("y_start", np.float64),  # [m]
     ("x_goal", np.float64),  # [m]
@@ -254,7 +262,7 @@ def pack_action(settings, action, mode: int, x_start: float, y_start: float, x_g
     s = settings[0]
     a = action[0]
     sl, fr, cam, der = s.slip, s.friction_x, s.camera, s.derived
-    coupled = mode == 2  # _kernel.MODE_COUPLED
+    coupled = mode == MODE_COUPLED
     a.mode = mode
     a.x_start = x_start
     a.y_start = y_start
