@@ -173,8 +173,13 @@ def test_kinematic_fidelity_is_trajectory_time_plus_settling():
 # trajectory updating (4.2.2, Algorithm 6)
 
 
-def test_without_slip_no_update_changes_the_target():
-    params = ControlParams(slip={"enabled": False})
+@pytest.mark.parametrize("rule", ["refresh", "correction"])
+def test_without_slip_no_update_moves_the_target(rule):
+    """Without slip the camera sees the panel where the belt put it: Algorithm 6's updates
+    (``refresh``: at every sample of a moving panel) re-plan to the target itself, within
+    the camera's quantisation; ``correction`` makes no update at all."""
+    params = ControlParams(slip={"enabled": False}, controller={"update_rule": rule})
+    quantum = params.camera.resolution
     rng = np.random.default_rng(5)
     samples = 0
     for _ in range(CASES):
@@ -183,9 +188,10 @@ def test_without_slip_no_update_changes_the_target():
         r = _run(case, rng=rng, record=True)
         d = r.trace
         samples += int(d.camera_used.notna().sum())
-        assert r.updates == 0
-        assert not d.updated.any()
-        assert np.all(d.x_target.values == case["target"][0])
+        if rule == "correction":
+            assert r.updates == 0
+            assert not d.updated.any()
+        assert np.all(np.abs(d.x_target.values - case["target"][0]) <= quantum)
         assert abs(r.error_x) <= TOL
     assert samples > CASES  # camera samples were taken and evaluated
 

@@ -347,10 +347,10 @@ class ControllerParams(Model):
         1e-4, ge=0, unit="m", source="assumption: the camera resolution",
         doc="camera corrections below this are not re-planned")
     update_rule: Literal["correction", "refresh"] = Param(
-        "correction", source="thesis 4.2.2 (Algorithm 6, line 6), 6.4; correction: assumption",
-        doc="when a camera sample re-plans: 'correction' when it moves the end point by more "
-            "than update_deadband; 'refresh' at every new position of a moving panel "
-            "(Algorithm 6) unless it confirms the panel on target")
+        "refresh", source="thesis 4.2.2 (Algorithm 6, line 6), 6.4; correction: assumption",
+        doc="when a camera sample re-plans: 'refresh' (Algorithm 6 as stated) at every new "
+            "position of a moving panel unless it confirms the panel on target; "
+            "'correction' only when it moves the end point by more than update_deadband")
 
 
 class LateralCoupling(Model):

@@ -23,12 +23,13 @@ How an action runs (``fidelity="dynamic"``)
    the panel lags (Figure 6.8: "the panel is behind the rubber belts and, therefore, the
    trajectory is 1 mm longer"), so linesim uses ``x_d + e_x`` for the belt's end point,
    i.e. the panel ends at ``x_d``.  When a sample re-plans is
-   ``ControllerParams.update_rule``: ``"correction"`` (default, an assumption) when it moves
-   the end point by more than ``update_deadband`` (the camera resolution); ``"refresh"``,
-   Algorithm 6 as stated (line 6, 4.2.2: "whenever there is a new absolute position for the
-   panel available, a trajectory update is performed"), at every sample of a moving panel
-   that does not confirm it on target (step 4), and at a sample of a panel at rest that
-   moves the end point by more than the deadband.
+   ``ControllerParams.update_rule``: ``"refresh"`` (the default), Algorithm 6 as stated
+   (line 6, 4.2.2: "whenever there is a new absolute position for the panel available, a
+   trajectory update is performed"), at every sample of a moving panel that does not
+   confirm it on target (step 4), and at a sample of a panel at rest that moves the end
+   point by more than the deadband; ``"correction"`` (an assumption of earlier linesim
+   versions) only when a sample moves the end point by more than ``update_deadband`` (the
+   camera resolution).
 4. The action is positioned once the trajectories are finished, a camera sample taken
    after that confirms the panel within ``tolerance`` of the target (6.4: "only after the
    third absolute position measurement ... the controller actually realizes that the
