@@ -140,6 +140,7 @@ def _model_made_targets(truth, tmp_path):
     return p
 
 
+@pytest.mark.slow  # fits: many plant runs (an integration run)
 def test_calibrate_recovers_known_parameters_from_model_made_targets(tmp_path):
     """Targets produced by the model with T_p = 3.1 s and a 0.25 s controller switch-on:
     fitted from the design values (2 s, 0 s), the calibration finds both again, with the
@@ -158,6 +159,7 @@ def test_calibrate_recovers_known_parameters_from_model_made_targets(tmp_path):
     assert np.all(np.isfinite(res.std_errors)) and np.all(res.std_errors > 0)
 
 
+@pytest.mark.slow  # fits: many plant runs (an integration run)
 def test_cli_calibrate_writes_a_layout_that_reproduces_the_targets(tmp_path):
     from linesim.cli import main
 
@@ -189,6 +191,7 @@ def test_cli_calibrate_writes_a_layout_that_reproduces_the_targets(tmp_path):
     assert main(["calibrate", str(base), str(csv_path), "--fit", "robot.t_patch=5:1"]) == 2
 
 
+@pytest.mark.slow  # fits: many plant runs (an integration run)
 def test_calibrate_fits_a_control_path_through_the_override_function(tmp_path):
     """A control.* parameter (the settling time after each positioning action, 6.2) is fitted
     by its dotted path, set through linesim.config.apply_overrides as --set would set it."""
