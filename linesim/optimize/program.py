@@ -458,3 +458,8 @@ def warm_up(config: ProgramConfig | None = None) -> None:
                   tuple(defects), ())
     build_program(panel, "top", config)  # (under strict constraints it may be rejected
     # early; then the kernels it did not reach compile on their first use, as without it)
+    # the rescue before reject (a defect the lattice cannot patch) runs the exact method's
+    # candidate reduction, which the warm-up panel, patched by the lattice, does not reach
+    from linesim.optimize.exact import maximal_candidates
+
+    maximal_candidates(np.array([[0.0, 0.0], [0.01, 0.0]]), np.zeros((3, 2)), 0.015)
