@@ -44,19 +44,17 @@ def one_replication(tables: Mapping[str, pd.DataFrame], r: int = 0
     return out
 
 
+def robots(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
+    """Every robot as a station (:func:`linesim.record.bottleneck.robot_states`): the
+    tables' ``robots`` if :func:`with_robots` derived it, else derived here."""
+    got = tables.get("robots")
+    return robot_states(tables["states"], tables.get("patches")) if got is None else got
+
+
 def with_robots(tables: Mapping[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
-    """The tables (of one replication) with ``robots``: every robot as a station
-    (:func:`linesim.record.bottleneck.robot_states`), derived once for the charts that
-    draw it."""
-    out = dict(tables)
-    if "robots" not in out:
-        out["robots"] = robot_states(out["states"], out.get("patches"))
-    return out
-
-
-def _robots(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
-    robots = tables.get("robots")
-    return robot_states(tables["states"], tables.get("patches")) if robots is None else robots
+    """The tables (of one replication) with ``robots`` (:func:`robots`), derived once for
+    the charts that draw it."""
+    return {**tables, "robots": robots(tables)}
 
 
 def split(tables: Mapping[str, pd.DataFrame]) -> list[dict[str, pd.DataFrame]]:
@@ -298,7 +296,7 @@ def animation_data(tables: Mapping[str, pd.DataFrame], nodes: list[Node],
     panels = sorted(v["panel"].astype(str).unique())
     # the stations' states; every robot as a station (its flow and its parts), as the
     # bottleneck method and the state-share chart see it
-    st = pd.concat([tables["states"], _robots(tables)], ignore_index=True)
+    st = pd.concat([tables["states"], robots(tables)], ignore_index=True)
     # per distinct component (not per row): is it a station of the diagram, and which node
     comp_code, comps = pd.factorize(st["component"].astype(str))
     node_of = np.array([index[c] if c in index
