@@ -5,10 +5,23 @@ import matplotlib
 os.environ.setdefault("MPLBACKEND", "Agg")
 matplotlib.use("Agg")
 
-# Hypothesis profiles: "dev" (default, quick) and "ci" (more examples).  Select with
-# HYPOTHESIS_PROFILE=ci; the seeded-random-case counts follow LINESIM_TEST_CASES.
+# Hypothesis profiles: "dev" (the whole suite's default), "ci" (more examples) and "fast"
+# (the fast lane's default, ``-m "not slow"``: a quarter of dev's examples for the property
+# tests that do not set their own count).  Select one with HYPOTHESIS_PROFILE; the
+# seeded-random-case counts follow LINESIM_TEST_CASES.
 from hypothesis import settings  # noqa: E402
 
 settings.register_profile("dev", max_examples=200, deadline=None)
 settings.register_profile("ci", max_examples=1000, deadline=None)
+settings.register_profile("fast", max_examples=50, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+
+
+def fast_lane(markexpr: str) -> bool:
+    """Whether a ``-m`` expression deselects the slow tests (the fast lane)."""
+    return "not slow" in " ".join(markexpr.split())
+
+
+def pytest_configure(config):
+    if "HYPOTHESIS_PROFILE" not in os.environ and fast_lane(config.option.markexpr or ""):
+        settings.load_profile("fast")

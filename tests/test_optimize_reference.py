@@ -186,7 +186,13 @@ def test_programs_match_the_reference(reference):
     assert not bad, f"programs differ from the reference on {len(bad)} sides: {bad}"
 
 
-@pytest.mark.parametrize("name", list(CONFIGS))
+# the fast lane checks the default, the thesis's lattice and a raised overlap limit; the whole
+# suite every configuration
+FAST_CONFIGS = ("default", "hex", "overlap")
+
+
+@pytest.mark.parametrize("name", [
+    n if n in FAST_CONFIGS else pytest.param(n, marks=pytest.mark.slow) for n in CONFIGS])
 def test_placements_match_the_reference(reference, name):
     cfg = PlacementConfig(**CONFIGS[name])
     n = max(1, min(PLACEMENT_PANELS, N // 5))

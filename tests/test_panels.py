@@ -34,6 +34,8 @@ from linesim.panels import (
 from linesim.panels.io import panel_to_dict
 
 N_PANELS = 40 * int(os.environ.get("LINESIM_TEST_CASES", "6"))
+# the fast lane writes and reads back these many of them, the whole suite all
+FAST_ROUND_TRIP = 40
 R = 0.015
 
 
@@ -167,7 +169,9 @@ def test_generator_config_validation():
 # I/O
 
 
-def test_jsonl_round_trip_is_exact(panels, tmp_path):
+@pytest.mark.parametrize("count", [pytest.param(None, marks=pytest.mark.slow), FAST_ROUND_TRIP])
+def test_jsonl_round_trip_is_exact(panels, tmp_path, count):
+    panels = panels[:count]
     path = tmp_path / "panels.jsonl"
     write_jsonl(panels, path)
     back = read_jsonl(path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -126,6 +127,7 @@ def test_merged_defect_takes_the_kind_of_its_largest_member():
     assert m.kind == DefectKind.ROT and set(m.id.split("+")) == {"big", "small"}
 
 
+@pytest.mark.slow
 def test_scales_to_thousands_of_defects():
     rng = np.random.default_rng(2)
     inp = random_defects(rng, 3000, extent=2.0, size=(0.003, 0.015))
