@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from linesim.plant.kinematics import (
+    P2P,
     conveyor_duration,
     conveyor_position,
     conveyor_time_at,
@@ -55,6 +56,17 @@ def test_p2p_duration_equals_the_compiled_kernel_bit_for_bit(limits, distances):
         assert p2p_duration(d, *limits) == p2p_duration_scalar(d, *limits), (d, limits)
 
 
+@settings(max_examples=60, deadline=None)
+@given(limits=_LIMITS, distances=st.lists(st.one_of(
+    st.floats(-12.0, 12.0), st.floats(-1e-3, 1e-3), st.just(0.0), st.just(-0.0)),
+    min_size=1, max_size=50))
+def test_p2p_of_one_axis_equals_p2p_duration_bit_for_bit(limits, distances):
+    """:class:`P2P` (the limits' terms computed once) gives :func:`p2p_duration`'s floats."""
+    axis = P2P(*limits)
+    for d in distances:
+        assert axis(d) == p2p_duration(d, *limits), (d, limits)
+
+
 def test_p2p_duration_bit_for_bit_over_a_shift_of_moves():
     """The thesis's axis limits (Table 6.x, the defaults) over many moves of all sizes."""
     from linesim.config import ControlParams
@@ -67,6 +79,7 @@ def test_p2p_duration_bit_for_bit_over_a_shift_of_moves():
         got = [p2p_duration(float(v), *axis) for v in d]
         want = [p2p_duration_scalar(float(v), *axis) for v in d]
         assert got == want
+        assert [P2P(*axis)(float(v)) for v in d] == want
 
 
 @settings(max_examples=100, deadline=None)

@@ -135,3 +135,24 @@ def test_a_robot_run_hands_the_log_declared_records():
         assert isinstance(d, P.EVENTS[ev]), (ev, d)
     assert isinstance(jobs[0].diverted, P.PositioningNotConfirmed)
     assert jobs[0].diverted.attempts == 2
+
+
+@pytest.mark.parametrize("table", ["motion", "positioning", "patches"])
+def test_positional_probes_take_their_tables_columns_in_order(table):
+    """The hot tables' probes take the row as positional parameters: named and ordered as
+    the table's columns, so that a row lands in its columns."""
+    import inspect
+
+    from linesim.record.log import SCHEMA
+
+    probe = {"motion": EventLog.motion, "positioning": EventLog.positioning,
+             "patches": EventLog.patch}[table]
+    params = list(inspect.signature(probe).parameters)[1:]
+    assert tuple(params) == SCHEMA[table]
+    log = EventLog()
+    values = [f"v{k}" for k in range(len(params))]
+    probe(log, *values)
+    log.add(table, **dict(zip(params, values, strict=True)))
+    frame = log.frames()[table]
+    assert frame.columns.tolist() == list(SCHEMA[table])
+    assert frame.iloc[0].tolist() == values == frame.iloc[1].tolist()

@@ -14,8 +14,11 @@ from __future__ import annotations
 import gc
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 import simpy
+from simpy.core import EmptySchedule, StopSimulation
+from simpy.events import URGENT
 
 __all__ = ["Environment", "GC_THRESHOLDS", "quiet_gc"]
 
@@ -25,15 +28,46 @@ GC_THRESHOLDS = (100_000, 50, 1_000)
 
 
 class Environment(simpy.Environment):
-    """A SimPy environment that counts the events it has processed (:attr:`processed`)."""
+    """A SimPy environment that counts the events it has processed (:attr:`processed`).
+
+    :meth:`run` is SimPy's, its loop counting the steps it completes: the step that stops
+    the run (its ``until``) is not counted, and no step pays for a method of its own."""
 
     def __init__(self, initial_time: float = 0) -> None:
         super().__init__(initial_time)
         self.processed = 0
 
-    def step(self) -> None:
-        super().step()
-        self.processed += 1
+    def run(self, until: float | simpy.Event | None = None) -> Any:
+        if until is not None:
+            if not isinstance(until, simpy.Event):
+                # a time: an event just before the timeouts due then (as SimPy does)
+                at = until if isinstance(until, int) else float(until)
+                if at <= self.now:
+                    raise ValueError(f"until ({at}) must be greater than the current "
+                                     "simulation time")
+                until = simpy.Event(self)
+                until._ok = True
+                until._value = None
+                self.schedule(until, URGENT, at - self.now)
+            elif until.callbacks is None:  # processed already
+                return until.value
+            until.callbacks.append(StopSimulation.callback)
+        step = self.step
+        n = 0
+        try:
+            while True:
+                step()
+                n += 1
+        except StopSimulation as exc:
+            return exc.args[0]  # the value of ``until``
+        except EmptySchedule:
+            if until is not None:
+                assert not until.triggered
+                raise RuntimeError(f'No scheduled events left but "until" event was not '
+                                   f"triggered: {until}") from None
+        finally:
+            self.processed += n
+        return None
 
 
 @contextmanager

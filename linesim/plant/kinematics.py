@@ -95,3 +95,43 @@ def p2p_duration(distance: float, v_max: float, a_max: float, j_max: float) -> f
         return 2.0 * v_peak / a_peak + tj_full
     # Case 3: neither reached (3.44): T = 2 T_j with T_j = 2 (d / 2 / j)^(1/3)
     return 4.0 * math.cbrt(d / (2.0 * j_max))
+
+
+class P2P:
+    """:func:`p2p_duration` for one axis's limits ``(v_max, a_max, j_max)``: the terms that
+    depend on the limits alone computed once, each by the same operations in the same order,
+    so that ``P2P(*limits)(d) == p2p_duration(d, *limits)`` bit for bit (a test checks it).
+
+    The kinematic positioning of the plant times every action's two axes with it (some
+    10^5 calls a shift)."""
+
+    __slots__ = ("v_max", "_tj", "_ta", "_d_full", "_case2", "_neg_a2", "_a4", "_c", "_2j",
+                 "_a_peak")
+
+    def __init__(self, v_max: float, a_max: float, j_max: float) -> None:
+        a_peak = a_max
+        if v_max * j_max < a_max * a_max:  # Case 1 (3.42)
+            a_peak = math.sqrt(j_max * v_max)
+        tj_full = 2.0 * a_peak / j_max
+        ta_full = max(v_max / a_peak - tj_full / 2.0, 0.0)
+        self.v_max = v_max
+        self._a_peak = a_peak
+        self._tj, self._ta = tj_full, ta_full
+        self._d_full = (a_peak * (tj_full * tj_full + 3.0 * tj_full * ta_full
+                                  + 2.0 * ta_full * ta_full) / 2.0)
+        a3 = a_peak * a_peak * a_peak
+        self._case2 = 2.0 * a3 / (j_max * j_max)
+        a2 = a_peak * a_peak
+        self._neg_a2, self._a4 = -a2, a2 * a2
+        self._c = 4.0 * j_max * j_max * a_peak  # (the product's first three factors)
+        self._2j = 2.0 * j_max
+
+    def __call__(self, distance: float) -> float:
+        """Duration [s] of the move over ``|distance|`` [m]."""
+        d = abs(distance)
+        if d >= self._d_full:
+            return d / self.v_max + self._tj + self._ta
+        if d >= self._case2:
+            v_peak = (self._neg_a2 + math.sqrt(self._a4 + self._c * d)) / self._2j
+            return 2.0 * v_peak / self._a_peak + self._tj
+        return 4.0 * math.cbrt(d / self._2j)

@@ -22,6 +22,9 @@ from linesim.record import EventLog
 from linesim.record.probes import DeadlineMiss, WaitForProgram
 from linesim.record.store_sqlite import REPOSITORY, connect, mark_complete
 
+#: Rows held before they are written in one ``executemany``.
+_BATCH_ROWS = 256
+
 
 class KnowledgeRepository:
     """Panels and their side programs in SQLite (a file, or in memory).
@@ -40,6 +43,13 @@ class KnowledgeRepository:
         self.log: EventLog | None = None
         self._ready: dict[tuple[str, str], float] = {}
         self.deadline_misses = 0
+        # Rows are written in batches: a side's programs row once it is final (its data set
+        # returned at move-out; those still out at the end when the repository closes), so
+        # that a row with its program's JSON is written once instead of being rewritten by
+        # the two updates at feed-in and move-out.  Same contents as row by row.
+        self._panel_rows: list[tuple] = []
+        self._open: dict[tuple[str, str], list] = {}  # programs rows not final yet
+        self._final: list[list] = []  # programs rows ready to write
 
     def bind(self, env: simpy.Environment, log: EventLog) -> None:
         self.env, self.log = env, log
@@ -59,18 +69,21 @@ class KnowledgeRepository:
     def create(self, panel: PanelSummary, programs: dict[str, Program],
                computed: dict[tuple[str, str], ComputedProgram], now: float) -> None:
         """Panel analysis makes the entry; the stack computes both sides in turn."""
-        self.db.execute("INSERT OR REPLACE INTO panels VALUES (?, ?, ?, ?, ?, ?)",
-                        (panel.id, panel.length, panel.width, panel.thickness, panel.mass, now))
+        self._panel_rows.append((panel.id, panel.length, panel.width, panel.thickness,
+                                 panel.mass, now))
         t = now
         for side, prog in programs.items():
             comp = computed[(panel.id, side)]
-            t += self.compute_time(panel, side, comp, prog.n_patches)
-            self._ready[(panel.id, side)] = t
-            self.db.execute(
-                "INSERT OR REPLACE INTO programs VALUES "
-                "(?, ?, ?, ?, ?, ?, ?, ?, ?, NULL, NULL, NULL)",
-                (panel.id, side, int(prog.accepted), prog.reason, prog.n_patches, prog.duration,
-                 t - now, t, comp.to_json()))
+            n_patches = prog.n_patches
+            t += self.compute_time(panel, side, comp, n_patches)
+            key = (panel.id, side)
+            self._ready[key] = t
+            self._open.pop(key, None)  # an entry made again replaces the one before
+            # the columns of the programs table; requested, returned, patched still NULL
+            self._open[key] = [panel.id, side, int(prog.accepted), prog.reason, n_patches,
+                               prog.duration, t - now, t, comp.to_json(), None, None, None]
+        if len(self._panel_rows) >= _BATCH_ROWS:
+            self._write()
         if t - now > self.cfg.budget:
             self.deadline_misses += 1
             if self.log is not None:
@@ -78,6 +91,7 @@ class KnowledgeRepository:
                                DeadlineMiss(t - now, self.cfg.budget))
 
     def program(self, panel: str, side: str) -> Program:
+        self._write(everything=True)
         row = self.db.execute("SELECT program FROM programs WHERE panel = ? AND side = ?",
                               (panel, side)).fetchone()
         if row is None:
@@ -87,8 +101,13 @@ class KnowledgeRepository:
     def request(self, panel: str, side: str) -> simpy.Event | None:
         """Feed-in asks for the data set: an event if it is not ready yet, else None."""
         assert self.env is not None
-        self.db.execute("UPDATE programs SET requested = ? WHERE panel = ? AND side = ?",
-                        (self.env.now, panel, side))
+        row = self._open.get((panel, side))
+        if row is not None:
+            row[9] = self.env.now
+        else:  # (final already: a data set requested again)
+            self._write()
+            self.db.execute("UPDATE programs SET requested = ? WHERE panel = ? AND side = ?",
+                            (self.env.now, panel, side))
         ready = self._ready.get((panel, side))
         if ready is None:
             raise KeyError(f"knowledge repository has no entry for panel {panel} side {side}")
@@ -101,15 +120,42 @@ class KnowledgeRepository:
 
     def give_back(self, panel: str, side: str, now: float, patched: list[int]) -> None:
         """Move-out returns the data set with the patches marked (5.1)."""
-        self.db.execute(
-            "UPDATE programs SET returned = ?, patched = ? WHERE panel = ? AND side = ?",
-            (now, json.dumps(patched), panel, side))
+        row = self._open.pop((panel, side), None)
+        if row is None:  # (final already: returned again)
+            self._write()
+            self.db.execute(
+                "UPDATE programs SET returned = ?, patched = ? WHERE panel = ? AND side = ?",
+                (now, json.dumps(patched), panel, side))
+            return
+        row[10], row[11] = now, json.dumps(patched)
+        self._final.append(row)
+        if len(self._final) >= _BATCH_ROWS:
+            self._write()
+
+    def _write(self, everything: bool = False) -> None:
+        """Write the panels rows and the final programs rows held (``everything``: the open
+        ones too, which are then written and no longer held)."""
+        db = self.db
+        if self._panel_rows:
+            db.executemany("INSERT OR REPLACE INTO panels VALUES (?, ?, ?, ?, ?, ?)",
+                           self._panel_rows)
+            self._panel_rows.clear()
+        rows = self._final
+        if everything:
+            rows.extend(self._open.values())
+            self._open.clear()
+        if rows:
+            db.executemany("INSERT OR REPLACE INTO programs VALUES "
+                           "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
+            rows.clear()
 
     def commit(self) -> None:
+        self._write(everything=True)
         self.db.execute("COMMIT")
         self.db.execute("BEGIN")
 
     def close(self) -> None:
+        self._write(everything=True)
         mark_complete(self.db, REPOSITORY)
         self.db.execute("COMMIT")
         self.db.close()

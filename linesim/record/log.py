@@ -88,10 +88,13 @@ class EventLog:
     def __init__(self, sink: TableSink | None = None, chunk: int | None = None) -> None:
         self._rows: dict[str, list[tuple[Any, ...]]] = defaultdict(list)
         self._open_states: dict[str, tuple[int, str, str | None, float]] = {}
-        # the three most frequent tables, bound once for their probes
+        # the most frequent tables, bound once for their probes
         self._states = self._rows["states"]
         self._signals = self._rows["signals"]
         self._events = self._rows["events"]
+        self._motion = self._rows["motion"]
+        self._positioning = self._rows["positioning"]
+        self._patches = self._rows["patches"]
         self.sink = sink
         self._chunk = sys.maxsize if sink is None else (chunk or CHUNK_ROWS)
 
@@ -120,6 +123,34 @@ class EventLog:
         rows.append((t, component, event, panel, detail))
         if len(rows) >= self._chunk:
             self._flush("events")
+
+    # the three most frequent rows of the other tables, as positional probes (the columns of
+    # SCHEMA in order; a test checks the parameter names against it)
+    def motion(self, station: str, panel: str, start: float, end: float, t_move: float,
+               x0: float, x1: float, y0: float, y1: float, profile: str, by: str) -> None:
+        """A panel motion segment (robot coordinates)."""
+        rows = self._motion
+        rows.append((station, panel, start, end, t_move, x0, x1, y0, y1, profile, by))
+        if len(rows) >= self._chunk:
+            self._flush("motion")
+
+    def positioning(self, station: str, panel: str | None, side: str | None, step: int,
+                    kind: str, mode: str, start: float, duration: float, error_x: float,
+                    error_y: float, updates: int) -> None:
+        """A positioning action."""
+        rows = self._positioning
+        rows.append((station, panel, side, step, kind, mode, start, duration, error_x, error_y,
+                     updates))
+        if len(rows) >= self._chunk:
+            self._flush("positioning")
+
+    def patch(self, station: str, panel: str, side: str, order: int | None, x: float,
+              y: float, done_by: str, start: float, end: float) -> None:
+        """A patching action."""
+        rows = self._patches
+        rows.append((station, panel, side, order, x, y, done_by, start, end))
+        if len(rows) >= self._chunk:
+            self._flush("patches")
 
     def _flush(self, table: str) -> None:
         """Hand the rows of ``table`` held so far to the sink, as text, and forget them."""

@@ -62,7 +62,7 @@ class FeedInHeld(Detail):
 @dataclass(frozen=True, slots=True)
 class WaitedForPanelAhead(Detail):
     """``interlock`` before a positioning action: ``waited`` [s] for the panel ahead to keep
-    the minimum gap (:meth:`linesim.plant.robot.positioning.Positioning.keep_gap`)."""
+    the minimum gap (:meth:`linesim.plant.robot.positioning.Positioning.gap_clear`)."""
 
     waited: float
 

@@ -71,9 +71,8 @@ class Conveyor1:
         else:
             self.inbox.add(panel)
         r.log.event(r.env.now, r.name, "arrive", job.panel)
-        r.log.add("motion", station=r.name, panel=job.panel, start=r.env.now,
-                  end=r.env.now, t_move=0.0, x0=x, x1=x, y0=panel.y, y1=panel.y,
-                  profile="none", by="conveyor1")
+        r.log.motion(r.name, job.panel, r.env.now, r.env.now, 0.0, x, x, panel.y, panel.y, "none",
+                     "conveyor1")
         self.arrival.fire()
         return panel
 

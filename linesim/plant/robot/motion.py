@@ -16,8 +16,7 @@ def conveyor_move(robot: RobotContext, panel: PanelOnLine, x_to: float, by: str)
     cfg = robot.cfg
     dur = conveyor_duration(x_to - panel.x, cfg.conveyor_velocity, cfg.conveyor_rise_time)
     now = robot.env.now
-    robot.log.add("motion", station=robot.name, panel=panel.id, start=now, end=now + dur,
-                  t_move=dur, x0=panel.x, x1=x_to, y0=panel.y, y1=panel.y,
-                  profile="conveyor", by=by)
+    robot.log.motion(robot.name, panel.id, now, now + dur, dur, panel.x, x_to, panel.y, panel.y,
+                     "conveyor", by)
     panel.x = x_to
     return dur

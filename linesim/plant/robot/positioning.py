@@ -19,7 +19,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 import simpy
 
-from linesim.plant.kinematics import p2p_duration
+from linesim.plant.kinematics import P2P
 from linesim.plant.robot.context import RobotContext
 from linesim.plant.robot.job import PanelOnLine, RobotStep
 from linesim.record.probes import (
@@ -81,13 +81,12 @@ def kinematic_positioner(control: Any) -> Positioner:
     the settling time (6.2), the same floats (a test checks them against it), without its
     argument checks (the plant's moves come from validated programs) and without the
     compiled kernels (:func:`linesim.plant.kinematics.p2p_duration`)."""
-    lim_x, lim_y = control.limits.x.as_tuple(), control.limits.y.as_tuple()
+    p2p_x, p2p_y = P2P(*control.limits.x.as_tuple()), P2P(*control.limits.y.as_tuple())
     settle = control.action.settling_time
 
     def positioner(mode: Any, start: tuple[float, float], target: tuple[float, float],
                    **_: Any) -> KinematicResult:
-        t = max(p2p_duration(target[0] - start[0], *lim_x),
-                p2p_duration(target[1] - start[1], *lim_y))
+        t = max(p2p_x(target[0] - start[0]), p2p_y(target[1] - start[1]))
         return KinematicResult(t + settle)
 
     return positioner
@@ -105,9 +104,15 @@ class Positioning:
         self._outfeed = outfeed
         self._on_table2 = on_table2
         control = robot.control
-        self._lim_x = control.limits.x.as_tuple()
-        self._lim_y = control.limits.y.as_tuple()
-        if positioner is None and robot.fidelity == "kinematic":
+        # the time-optimal durations of the two axes, for the motion record (and the kinematic
+        # fidelity's action times)
+        self._p2p_x = P2P(*control.limits.x.as_tuple())
+        self._p2p_y = P2P(*control.limits.y.as_tuple())
+        #: the kinematic fidelity's own positioner (:func:`kinematic_positioner`), whose time
+        #: :meth:`_start` computes in place: no result object, each axis timed once
+        self._kinematic = positioner is None and robot.fidelity == "kinematic"
+        self._settle = control.action.settling_time
+        if self._kinematic:
             positioner = kinematic_positioner(control)
         elif positioner is None:
             # the positioning sub-simulation gets this robot's control parameters
@@ -148,9 +153,8 @@ class Positioning:
         # sub-simulation's input checks satisfied)
         res = self.positioner(mode, (0.0, y0), (0.0, y_to), panel_mass=10.0, panel_length=2.0,
                               fidelity=r.fidelity, rng=r.rng)
-        r.log.add("positioning", station=r.name, panel=None, side=None, step=-1,
-                  kind="empty", mode=mode, start=r.env.now, duration=res.duration,
-                  error_x=res.error_x, error_y=res.error_y, updates=res.updates)
+        r.log.positioning(r.name, None, None, -1, "empty", mode, r.env.now, res.duration,
+                          res.error_x, res.error_y, res.updates)
         return float(res.duration), y_to + res.error_y
 
     def position(self, panel: PanelOnLine, step: RobotStep, index: int
@@ -158,23 +162,32 @@ class Positioning:
         """One positioning action, repeated while it is not confirmed within the tolerance, at
         most ``positioning_retries`` times.  Returns whether the panel was confirmed on target."""
         r = self.robot
-        cfg = r.cfg
-        yield from self.keep_gap(panel, step.x)
+        cfg, env, av = r.cfg, r.env, r.avail
+        if not self.gap_clear(panel, step.x):
+            yield from self._keep_gap(panel, step.x)
         attempts = cfg.positioning_retries + 1
-        av = r.avail
         for attempt in range(1, attempts + 1):
             if not av.begin_now():
                 yield from av.begin()
-            res = yield from self._once(panel, step, index)
+            t_entry = env.now
+            if self.controllers(step.mode, True) and cfg.t_controller_on > 0.0:
+                # Position State, entry action 1 (5.1): controllers that are off are reset
+                # and switched on before the panel moves; the action's record includes this
+                # time
+                yield env.timeout(cfg.t_controller_on)
+            res, duration, x_true, y_true = self._start(panel, step, index, t_entry)
+            yield env.timeout(duration)
+            panel.x, panel.y = x_true, y_true
             av.end()
-            confirmed = bool(getattr(res, "confirmed", True))
+            confirmed = res is None or bool(getattr(res, "confirmed", True))
             if cfg.p_unconfirmed > 0.0 and r.fault_rng.random() < cfg.p_unconfirmed:
                 confirmed = False  # injected fault
             if confirmed:
                 return True
-            r.log.event(r.env.now, r.name, "positioning_unconfirmed", panel.id,
+            err_x, err_y = (0.0, 0.0) if res is None else (res.error_x, res.error_y)
+            r.log.event(env.now, r.name, "positioning_unconfirmed", panel.id,
                         PositioningUnconfirmed(panel.job.side, index, step.kind, attempt,
-                                               attempts, res.error_x, res.error_y))
+                                               attempts, err_x, err_y))
         return False
 
     def divert(self, panel: PanelOnLine, step: RobotStep, index: int) -> None:
@@ -189,54 +202,55 @@ class Positioning:
         r.diverted.append(panel.id)
         r.log.event(r.env.now, r.name, "divert", panel.id, reason)
 
-    def _once(self, panel: PanelOnLine, step: RobotStep, index: int
-              ) -> Generator[simpy.Event, Any, PositioningResultLike]:
+    def _start(self, panel: PanelOnLine, step: RobotStep, index: int, t_entry: float
+               ) -> tuple[PositioningResultLike | None, float, float, float]:
+        """Start the action (entered at ``t_entry``) from where the panel is: its time, its
+        motion and positioning records.  Returns the result (None from the kinematic
+        fidelity: on target), the duration [s] to wait and where the panel ends up."""
         r = self.robot
-        mode, job, log = step.mode, panel.job, r.log
-        t_entry = r.env.now
-        if self.controllers(mode, True) and r.cfg.t_controller_on > 0.0:
-            # Position State, entry action 1 (5.1): controllers that are off are reset and
-            # switched on before the panel moves; the action's record includes this time
-            yield r.env.timeout(r.cfg.t_controller_on)
+        mode, job = step.mode, panel.job
         x0, y0 = panel.x, panel.y
-        res = self.positioner(mode, (x0, y0), (step.x, step.y), panel_mass=job.mass,
-                              panel_length=job.length, fidelity=r.fidelity, rng=r.rng)
         t0 = r.env.now
-        duration = res.duration
-        x_true, y_true = step.x + res.error_x, step.y + res.error_y
-        tx = p2p_duration(x_true - x0, *self._lim_x)
-        ty = p2p_duration(y_true - y0, *self._lim_y)
-        t_move = min(max(tx, ty), duration)
-        log.add("motion", station=r.name, panel=job.panel, start=t0, end=t0 + duration,
-                t_move=t_move, x0=x0, x1=x_true, y0=y0, y1=y_true, profile="p2p", by=mode)
-        log.add("positioning", station=r.name, panel=job.panel, side=job.side, step=index,
-                kind=step.kind, mode=mode, start=t_entry, duration=t0 - t_entry + duration,
-                error_x=res.error_x, error_y=res.error_y, updates=res.updates)
-        yield r.env.timeout(duration)
-        panel.x, panel.y = x_true, y_true
-        return res
+        if self._kinematic:  # kinematic_positioner's floats, each axis timed once
+            t_move = max(self._p2p_x(step.x - x0), self._p2p_y(step.y - y0))
+            duration = t_move + self._settle
+            res, err_x, err_y, updates = None, 0.0, 0.0, 0
+            # on target (+ 0.0 as with a result's zero errors: a target -0.0 ends at 0.0)
+            x_true, y_true = step.x + 0.0, step.y + 0.0
+        else:
+            res = self.positioner(mode, (x0, y0), (step.x, step.y), panel_mass=job.mass,
+                                  panel_length=job.length, fidelity=r.fidelity, rng=r.rng)
+            duration, err_x, err_y, updates = res.duration, res.error_x, res.error_y, res.updates
+            x_true, y_true = step.x + err_x, step.y + err_y
+            # the motion record's move: the time-optimal profile to where the panel ends
+            t_move = max(self._p2p_x(x_true - x0), self._p2p_y(y_true - y0))
+        t_move = min(t_move, duration)
+        log = r.log
+        log.motion(r.name, job.panel, t0, t0 + duration, t_move, x0, x_true, y0, y_true, "p2p",
+                   mode)
+        log.positioning(r.name, job.panel, job.side, index, step.kind, mode, t_entry,
+                        t0 - t_entry + duration, err_x, err_y, updates)
+        return res, duration, x_true, y_true
 
-    def keep_gap(self, panel: PanelOnLine, x_to: float) -> Generator:
-        """Interlock (beyond the thesis's state logic): keep ``min_panel_gap`` to the panel
-        ahead (on XY-Table 2, or moved out onto Conveyor 2) at the target ``x_to``."""
+    def gap_clear(self, panel: PanelOnLine, x_to: float) -> bool:
+        """Whether ``panel`` at the target ``x_to`` keeps ``min_panel_gap`` to the panel
+        ahead (on XY-Table 2, or moved out onto Conveyor 2)."""
+        gap = self.robot.cfg.min_panel_gap
+        ahead = self._on_table2()
+        if ahead is not None and ahead is not panel and not x_to <= ahead.rear - gap:
+            return False
+        return all(x_to <= p.rear - gap for p in self._outfeed if p is not panel)
+
+    def _keep_gap(self, panel: PanelOnLine, x_to: float) -> Generator:
+        """Interlock (beyond the thesis's state logic): wait until :meth:`gap_clear`."""
         r = self.robot
-        gap = r.cfg.min_panel_gap
-        outfeed, on_table2 = self._outfeed, self._on_table2
-
-        def clear() -> bool:
-            ahead = on_table2()
-            if ahead is not None and ahead is not panel and not x_to <= ahead.rear - gap:
-                return False
-            return all(x_to <= p.rear - gap for p in outfeed if p is not panel)
-
-        if not clear():
-            t0 = r.env.now
-            # waiting for a panel that Conveyor 2 cannot hand on: the robot is blocked
-            blocked = bool(outfeed)
-            if blocked:
-                r.flow("blocked")
-            yield from r.downstream.until(clear)
-            if blocked:
-                r.flow("unblocked")
-            r.log.event(r.env.now, r.name, "interlock", panel.id,
-                        WaitedForPanelAhead(r.env.now - t0))
+        t0 = r.env.now
+        # waiting for a panel that Conveyor 2 cannot hand on: the robot is blocked
+        blocked = bool(self._outfeed)
+        if blocked:
+            r.flow("blocked")
+        yield from r.downstream.until(lambda: self.gap_clear(panel, x_to))
+        if blocked:
+            r.flow("unblocked")
+        r.log.event(r.env.now, r.name, "interlock", panel.id,
+                    WaitedForPanelAhead(r.env.now - t0))

@@ -51,15 +51,16 @@ class Table:
         self.y = y
         self.last_change = 0.0
         self.state_changed = Signal(robot.env)
+        self._env, self._log = robot.env, robot.log  # (bound once: ~10^5 transitions a shift)
 
     def enter(self, state: IntEnum) -> None:
         """A transition of the state machine (5.1): probe it and wake who waits for it."""
-        r = self.robot
         self.state = state
-        now = self.last_change = r.env.now
+        now = self.last_change = self._env.now
         code, name = self._codes[state]
         panel = self.panel
-        r.log.state(now, self.component, code, name, None if panel is None else panel.job.panel)
+        self._log.state(now, self.component, code, name,
+                        None if panel is None else panel.job.panel)
         self.state_changed.fire()
 
     def wait_for(self, *states: IntEnum) -> Generator:
@@ -95,16 +96,18 @@ class Table:
         """A Position State and its Patch State (5.1), alternating through the program until
         the panel is positioned at the special position ``until`` (HO1, HO2 or Move-Out);
         returns that step.  A diverted panel skips its remaining patches."""
-        pos, tool = self.positioning, self.tool
-        steps = panel.job.steps
+        pos, tool, holders = self.positioning, self.tool, self.holders
+        job = panel.job
+        steps = job.steps
         while True:
-            panel.skip_to(until)
+            if job.diverted is not None:
+                panel.skip_to(until)
             self.enter(position)
             i = panel.next_step
             step = steps[i]
             if not (yield from pos.position(panel, step, i)):
                 pos.divert(panel, step, i)
-            for t in self.holders:
+            for t in holders:
                 if t.panel is panel:
                     t.y = panel.y
             self.progressed()
@@ -112,7 +115,7 @@ class Table:
                 return step
             panel.next_step += 1
             self.progressed()
-            if panel.job.diverted is not None:
+            if job.diverted is not None:
                 continue
             self.enter(patch)
             yield from tool.patch(panel, step, done_by)

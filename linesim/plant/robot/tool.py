@@ -42,5 +42,5 @@ class Tool:
             av.end()
         panel.done.append(step.patch if step.patch is not None else -1)
         x_pi, y_pi = step.panel_xy if step.panel_xy is not None else (step.x, float("nan"))
-        log.add("patches", station=r.name, panel=panel.job.panel, side=panel.job.side,
-                order=step.patch, x=x_pi, y=y_pi, done_by=done_by, start=t0, end=env.now)
+        log.patch(r.name, panel.job.panel, panel.job.side, step.patch, x_pi, y_pi, done_by, t0,
+                  env.now)
