@@ -164,7 +164,7 @@ def test_a_rejected_defect_names_the_constraint_that_failed():
 def test_hex_is_untouched_by_the_exact_method():
     d = square(6)
     a = place_patches(d, OUTLINE, method="hex")
-    b = place_patches(d, OUTLINE, config=PlacementConfig(method="hex", exact_budget=0.1))
+    b = place_patches(d, OUTLINE, config=PlacementConfig(method="hex", exact_starts=0))
     assert a.count == b.count and np.array_equal(a.centers, b.centers) and a.lower_bound == 0
 
 
@@ -266,3 +266,57 @@ def test_hex_has_no_rescue():
     d = square(4)
     pl = place_patches(d, OUTLINE, method="hex", **{**FREE, "max_patches": 4})
     assert not pl.feasible and pl.lower_bound == 0
+
+
+def test_exact_is_bounded_by_work_not_by_the_clock(monkeypatch):
+    # The same defect on a machine whose clock runs a second per reading (as if every step
+    # took that long): without a time_budget the exact method does the same work, so it
+    # gives the same placement, bit for bit.
+    import time as _time
+
+    import linesim.optimize.exact as ex
+    import linesim.optimize.placement as pm
+
+    d = square(7)
+    fast = place_patches(d, OUTLINE, method="exact", **FREE)
+
+    class SlowClock:
+        t = 0.0
+
+        def perf_counter(self) -> float:
+            self.t += 1.0
+            return self.t
+
+        def __getattr__(self, name):
+            return getattr(_time, name)
+
+    monkeypatch.setattr(ex, "time", SlowClock())
+    monkeypatch.setattr(pm, "time", SlowClock())
+    slow = place_patches(d, OUTLINE, method="exact", **FREE)
+    assert slow.count == fast.count and slow.lower_bound == fast.lower_bound
+    assert np.array_equal(slow.centers, fast.centers)
+    assert not slow.stopped_early
+    # with a time budget the clock does stop it (anytime): the incumbent or better
+    capped = place_patches(d, OUTLINE, method="exact", time_budget=5.0, **FREE)
+    assert capped.feasible and capped.count >= fast.count
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 6))
+def test_separated_descent_keeps_the_overlap_limit_and_reports_its_radius(seed, k):
+    from linesim.optimize.exact import defect_points, separated_descent
+    from linesim.optimize.placement import _min_distance_of, _push_apart
+
+    rng = np.random.default_rng(seed)
+    d = shapely.affinity.rotate(shapely.box(1.0, 0.2, 1.0 + rng.uniform(1, 4) * R,
+                                            0.2 + rng.uniform(1, 3) * R), rng.uniform(0, 180))
+    pts = defect_points(d, R)
+    dmin = _min_distance_of(R, PlacementConfig().max_overlap_fraction)
+    c, rho = separated_descent(pts, pts[rng.choice(len(pts), k)], 40, dmin, _push_apart)
+    assert c.shape == (k, 2)
+    if not math.isfinite(rho):  # no iterate met the limit: nothing claimed
+        return
+    assert scipy.spatial.distance.pdist(c).min() >= dmin * (1 - 1e-9)
+    # the radius is the points' distance to their nearest centre (scipy, independently)
+    assert rho == pytest.approx(scipy.spatial.distance.cdist(pts, c).min(axis=1).max(),
+                                rel=1e-12)

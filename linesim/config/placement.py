@@ -89,7 +89,8 @@ class PlacementConfig(Model):
         doc="hex: Algorithm 1 as it is; reduce: its optimum, then redundant patches dropped and a "
             "continuous refinement; exact: reduce as the incumbent, then the minimum over all "
             "centres by set covering with a proved lower bound, and a rescue before reject")
-    # 3.1.3: "the algorithm can be terminated any time".  None: no limit.
+    # 3.1.3: "the algorithm can be terminated any time".  None: no limit (every method is then
+    # bounded by work alone: the same programs on every machine).
     time_budget: float | None = Param(
         None, gt=0, le=600.0, unit="s", source="thesis 3.1.3 (anytime)",
         doc="time budget per defect; null: no limit")
@@ -106,12 +107,20 @@ class PlacementConfig(Model):
         0, ge=0, le=1000, source="linesim",
         doc="rescue: seeded random starts of the exact search per patch count (besides the "
             "set-covering programme's coverings)")
-    exact_budget: float = Param(
-        0.5, gt=0, le=60.0, unit="s", source="linesim (3.1.3: anytime)",
-        doc="exact: time per defect when time_budget is null")
+    # The exact method is bounded by work, not by the clock (unless time_budget is given), so
+    # that a run gives the same programs on every machine: this many set-covering rounds of
+    # its lower bound, ``exact_starts`` seeded random starts per patch count, and
+    # ``exact_improve`` further attempts at one patch fewer once a covering is found.
+    exact_rounds: int = Param(
+        6, ge=1, le=100, source="linesim",
+        doc="exact: set-covering rounds of the lower bound (the defect's points refined "
+            "between rounds)")
     exact_starts: int = Param(
         8, ge=0, le=1000, source="linesim",
         doc="exact: seeded random starts of the continuous polish per patch count")
+    exact_improve: int = Param(
+        3, ge=0, le=100, source="linesim",
+        doc="exact: further attempts at one patch fewer after a covering is found")
     #: "reduce": how many of the best lattice poses are tried for dropping circles.
     reduce_candidates: int = Param(
         2, ge=1, le=10000, source="linesim",

@@ -32,8 +32,16 @@ Upper bound.
     points of the defect farthest from its centres join P and the programme is solved again.
 
 The method stops when the lower bound reaches the incumbent (the count is proved optimal),
-when the candidate coverings stop changing, or at the time budget (anytime: the incumbent is
-always a valid placement, never more patches than the lattice's).
+when the candidate coverings stop changing, or when its work is done: a fixed number of
+set-covering rounds (each programme limited in branch-and-bound nodes), of starts per count
+and of further attempts at one fewer, so the same defect gives the same placement on every
+machine.  A deadline is an optional extra cap (anytime: the incumbent is always a valid
+placement, never more patches than the lattice's).
+
+Under an overlap limit (centres at least ``dmin`` apart, (3.1b)) the lower bound stays the
+unconstrained one, so it mostly cannot prove the incumbent optimal; the starts then descend
+projected onto the limit (:func:`separated_descent`) and the search begins at one patch fewer
+than the incumbent.
 """
 
 from __future__ import annotations
@@ -51,7 +59,8 @@ from shapely.geometry import Polygon
 
 from linesim.optimize import _placement_kernels as _k
 
-__all__ = ["ExactResult", "cover_lower_bound", "exact_cover", "polish_cover"]
+__all__ = ["ExactResult", "cover_lower_bound", "exact_cover", "polish_cover",
+           "separated_descent"]
 
 #: Relative tolerance of "a candidate covers a point" in the lower bound: intersection points
 #: lie on both circles up to rounding, so the test is |p - c| <= R (1 + COVER_RTOL).  The bound
@@ -62,6 +71,11 @@ COVER_RTOL = 1e-9
 #: R/8, its interior on a square grid of R/4.
 BOUNDARY_STEP = 1.0 / 8.0
 INTERIOR_STEP = 1.0 / 4.0
+
+#: Branch-and-bound nodes of one set-covering programme (HiGHS ``mip_max_nodes``): its work
+#: bound instead of a clock.  The programmes of a defect of a panel solve in a few nodes;
+#: one stopped by the limit still gives a valid (weaker) dual bound.
+NODE_LIMIT = 10_000
 
 
 @dataclass(frozen=True)
@@ -179,18 +193,25 @@ def maximal_candidates(cands: np.ndarray, points: np.ndarray, radius: float
     return cands[keep], cov[keep].T
 
 
-def solve_cover(cov: np.ndarray, time_limit: float) -> tuple[np.ndarray | None, float]:
+def solve_cover(cov: np.ndarray, time_limit: float | None = None
+                ) -> tuple[np.ndarray | None, float]:
     """Fewest columns of ``cov`` (points x candidates) that cover every row (HiGHS).
 
-    Returns (chosen column indices or None, proved lower bound of their number).
+    Bounded by work (``NODE_LIMIT`` branch-and-bound nodes; HiGHS is deterministic, so the
+    same programme gives the same answer on every machine), and by ``time_limit`` [s] only
+    when one is given.  Returns (chosen column indices or None, proved lower bound of their
+    number).
     """
     n_pts, n_c = cov.shape
+    options: dict = {"node_limit": NODE_LIMIT, "disp": False}
+    if time_limit is not None:
+        options["time_limit"] = max(time_limit, 1e-3)
     res = milp(
         c=np.ones(n_c),
         constraints=LinearConstraint(csc_array(cov.astype(np.float64)), lb=1.0, ub=np.inf),
         integrality=np.ones(n_c),
         bounds=Bounds(0.0, 1.0),
-        options={"time_limit": max(time_limit, 1e-3), "disp": False},
+        options=options,
     )
     bound = getattr(res, "mip_dual_bound", None)
     if bound is None or not np.isfinite(bound):
@@ -199,7 +220,7 @@ def solve_cover(cov: np.ndarray, time_limit: float) -> tuple[np.ndarray | None, 
     return chosen, float(bound)
 
 
-def cover_lower_bound(points: np.ndarray, radius: float, time_limit: float = 10.0
+def cover_lower_bound(points: np.ndarray, radius: float, time_limit: float | None = None
                       ) -> tuple[int, np.ndarray | None]:
     """(proved minimum number of circles of radius R covering ``points``, one such covering)."""
     cands, cov = maximal_candidates(candidate_centres(points, radius), points, radius)
@@ -327,6 +348,50 @@ def kcentre_descent(points: np.ndarray, c: np.ndarray, iterations: int
     return c, rho
 
 
+def separated_descent(points: np.ndarray, c: np.ndarray, iterations: int, dmin: float, push
+                      ) -> tuple[np.ndarray, float]:
+    """:func:`kcentre_descent` projected onto the overlap limit: after every step the pairs
+    closer than ``dmin`` are pushed apart (``push(c, dmin)``); returns the iterate, among
+    those whose pairs are all at least ``dmin`` apart, that leaves the points least far from
+    its centres (centres, that radius; infinite when the push left some pair closer).
+
+    Under the lattice's overlap limit a covering of the points by unconstrained circles
+    mostly has neighbours closer than ``dmin``; pushed apart, it no longer covers.  This
+    radius, not the unconstrained one, says whether a start is worth the exact polish.
+    """
+    c = push(np.asarray(c, dtype=float), dmin)
+    k = len(c)
+    px = np.ascontiguousarray(points[:, 0])
+    py = np.ascontiguousarray(points[:, 1])
+    best_c, best_rho = c, math.inf
+    prev = None
+    for _ in range(iterations):
+        d2 = (px[:, None] - c[None, :, 0]) ** 2 + (py[:, None] - c[None, :, 1]) ** 2
+        a = d2.argmin(axis=1)
+        rho = float(np.sqrt(d2[np.arange(len(a)), a].max())) if len(a) else 0.0
+        if rho < best_rho and _separated(c, dmin):
+            best_c, best_rho = c, rho
+        if prev is not None and np.array_equal(a, prev):
+            break
+        prev = a
+        o = np.argsort(a, kind="stable")
+        starts = np.searchsorted(a[o], np.arange(k + 1)).astype(np.int64)
+        out = np.empty((k, 2))
+        _k.min_enclosing_circles(px[o], py[o], starts, out)
+        empty = np.isnan(out[:, 0])
+        out[empty] = c[empty]
+        c = push(out, dmin)
+    return best_c, best_rho
+
+
+def _separated(c: np.ndarray, dmin: float) -> bool:
+    """Every pair of the centres ``c`` at least ``dmin`` apart (up to rounding)."""
+    if len(c) < 2:
+        return True
+    i, j = np.triu_indices(len(c), 1)
+    return bool(np.hypot(*(c[i] - c[j]).T).min() >= dmin * (1.0 - 1e-9))
+
+
 def _random_start(points: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
     """k-means++ seeding (D^2 sampling) of ``k`` centres among ``points``."""
     c = [points[rng.integers(len(points))]]
@@ -342,7 +407,7 @@ def _random_start(points: np.ndarray, k: int, rng: np.random.Generator) -> np.nd
 def find_cover(defect: Polygon, radius: float, k: int, starts: list[np.ndarray], accept,
                *, dmin: float, push, deadline: float | None, n_random: int,
                rng: np.random.Generator, points: np.ndarray, rounds: int = 8,
-               ) -> tuple[np.ndarray | None, float]:
+               separate: bool = False) -> tuple[np.ndarray | None, float]:
     """A covering of the defect by ``k`` circles that ``accept`` takes (or None), and the
     smallest radius with which a start covered the defect's points.
 
@@ -351,14 +416,24 @@ def find_cover(defect: Polygon, radius: float, k: int, starts: list[np.ndarray],
     defect that the centres leave farther than R (exactly: the vertices of their Voronoi
     cells, shapely) join the point set and the descent goes on from where it stopped, until
     nothing is left uncovered (then ``accept`` decides) or the points cannot be covered.
+    With ``separate`` (and an overlap limit ``dmin``), the descent is projected onto the
+    limit (:func:`separated_descent`), so that only starts that cover the points with their
+    centres ``dmin`` apart are polished.
     """
     tries = [s for s in starts if len(s) == k]
     tries += [_random_start(points, k, rng) for _ in range(n_random)]
+    sep = separate and push is not None and dmin > 0
+
+    def descent(pts: np.ndarray, c0: np.ndarray) -> tuple[np.ndarray, float]:
+        if sep:
+            return separated_descent(pts, c0, 40, dmin, push)
+        return kcentre_descent(pts, c0, 40)
+
     found = []
     for c0 in tries:
         if deadline is not None and time.perf_counter() > deadline:
             break
-        c1, rho1 = kcentre_descent(points, c0, 40)
+        c1, rho1 = descent(points, c0)
         found.append((rho1, c1))
     found.sort(key=lambda t: t[0])
     best_rho = found[0][0] if found else math.inf
@@ -385,7 +460,7 @@ def find_cover(defect: Polygon, radius: float, k: int, starts: list[np.ndarray],
                     return c, rho
                 break
             pts = np.concatenate([pts, far])
-            c, rho = kcentre_descent(pts, c, 40)
+            c, rho = descent(pts, c)
             if rho > radius * (1 + 1e-9):
                 break
     return None, best_rho
@@ -420,6 +495,7 @@ def exact_cover(
     bound_rounds: int = 6,
     improve_rounds: int = 3,
     seed: int = 0,
+    separate: bool = False,
 ) -> ExactResult:
     """Search for a covering with fewer than ``incumbent`` circles and prove a lower bound.
 
@@ -448,7 +524,7 @@ def exact_cover(
         if left is not None and left <= 0 and rounds > 0:
             return  # (the first round always runs: the bound is part of the answer)
         cands, cov = maximal_candidates(candidate_centres(pts, radius), pts, radius)
-        chosen, b = solve_cover(cov, 5.0 if left is None else max(0.5 * left, 0.05))
+        chosen, b = solve_cover(cov, None if left is None else max(0.5 * left, 0.05))
         rounds += 1
         lb = max(lb, math.ceil(b - 1e-6))
         if chosen is not None:
@@ -475,8 +551,11 @@ def exact_cover(
         return ExactResult(best, lb, rounds, False)
     # Counts from the lower bound up: the first that a start covers is the answer.  After a
     # failure the next count is estimated from the radius the best start needed (coverage
-    # scales with the square of the radius), never below the next count.
-    k = lb
+    # scales with the square of the radius), never below the next count.  Under an overlap
+    # limit with ``separate`` the bound is the unconstrained one, mostly below what the limit
+    # allows: the search starts at one fewer than the incumbent (and goes down from a
+    # covering it finds, below).
+    k = best_n - 1 if separate and dmin > 0 else lb
     while k < best_n:
         starts = [m for m in milp_starts if len(m) == k]
         if incumbent_centres is not None and len(incumbent_centres) == k + 1:
@@ -484,25 +563,25 @@ def exact_cover(
                 starts.append(np.delete(incumbent_centres, i, axis=0))
         found, rho = find_cover(defect, radius, k, starts, accept, dmin=dmin, push=push,
                                 deadline=deadline, n_random=random_starts, rng=rng,
-                                points=pool)
+                                points=pool, separate=separate)
         if found is not None:
             best, best_n = found, k
             break
         if deadline is not None and time.perf_counter() > deadline:
             break
         k = max(k + 1, math.floor(k * (rho / radius) ** 2 * 0.97)) if np.isfinite(rho) else k + 1
-    # With time left, try one fewer again from more starts (the found covering without one of
-    # its centres among them).
+    # Try one fewer again from more starts (the found covering without one of its centres
+    # among them), ``improve_rounds`` times.
     tries = 0
     while best is not None and best_n - 1 >= lb and tries < improve_rounds:
-        if deadline is None or time.perf_counter() > deadline:
+        if deadline is not None and time.perf_counter() > deadline:
             break
         tries += 1
         starts = [np.delete(best, i, axis=0)
                   for i in np.argsort(_cell_sizes(best, defect, radius))[:3]]
         found, _ = find_cover(defect, radius, best_n - 1, starts, accept, dmin=dmin,
                               push=push, deadline=deadline, n_random=3 * random_starts,
-                              rng=rng, points=pool)
+                              rng=rng, points=pool, separate=separate)
         if found is not None:
             best, best_n = found, best_n - 1
     stopped = lb < best_n and deadline is not None and time.perf_counter() > deadline

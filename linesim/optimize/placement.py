@@ -33,8 +33,10 @@ Two methods, selectable for comparison on the same defects:
     The ``"reduce"`` placement is the incumbent; :mod:`linesim.optimize.exact` then searches
     for fewer patches over all centres (set covering with HiGHS, adaptive refinement of the
     defect's points, a continuous polish) and proves a lower bound (``lower_bound``;
-    ``optimal`` when the count meets it).  Anytime under ``time_budget`` (default
-    ``exact_budget`` = 0.5 s per defect); never more patches than the lattice.  A defect that
+    ``optimal`` when the count meets it).  Bounded by work (``exact_rounds`` set-covering
+    rounds, ``exact_starts`` random starts per count, ``exact_improve`` further attempts), so
+    the same on every machine, and by ``time_budget`` too when one is given (anytime); never
+    more patches than the lattice.  A defect that
     no lattice pose patches within (3.1b) is searched again (rescue before reject), and a
     defect that stays unpatchable gets a reason naming the constraint its coverings broke.
 
@@ -1043,10 +1045,11 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
     import linesim.optimize.exact  # noqa: F401  (scipy, loaded at the first use)
 
     t0 += time.perf_counter() - t_import  # the import is not the defect's time
-    budget = cfg.time_budget if cfg.time_budget is not None else cfg.exact_budget
-    deadline = t0 + budget
-    inc = place_patches(defect, outline,
-                        config=cfg.model_copy(update={"method": "reduce", "time_budget": budget}))
+    # bounded by work (exact_rounds, exact_starts, exact_improve), so the same on every
+    # machine; by the clock only within a given time_budget
+    deadline = None if cfg.time_budget is None else t0 + cfg.time_budget
+    inc = place_patches(defect, outline, config=cfg.model_copy(
+        update={"method": "reduce", "time_budget": cfg.time_budget}))
     if not inc.feasible or inc.count == 1 or inc.lower_bound >= inc.count:
         return dataclasses.replace(inc, method="exact", lower_bound=max(inc.lower_bound, 1))
     r = cfg.radius
@@ -1056,7 +1059,9 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
         return ok and _covers(c, defect, r, 0.0)
 
     found, lb, stopped = _search_all_centres(defect, outline, cfg, wood, inc, inc.count, accept,
-                                             deadline, "exact", incumbent_centres=inc.centers)
+                                             deadline, "exact", incumbent_centres=inc.centers,
+                                             bound_rounds=cfg.exact_rounds,
+                                             improve_rounds=cfg.exact_improve, separate=True)
     if found is not None:
         return found
     return dataclasses.replace(inc, method="exact", lower_bound=lb, stopped_early=stopped)
@@ -1066,7 +1071,8 @@ def _search_all_centres(
     defect: Polygon, outline: Polygon, cfg: PlacementConfig, wood: _WoodArea, inc: Placement,
     target: int, accept, deadline: float | None, method: str, *,
     incumbent_centres: np.ndarray | None = None, lb_floor: int = 0,
-    random_starts: int | None = None, bound_rounds: int = 6,
+    random_starts: int | None = None, bound_rounds: int = 6, improve_rounds: int = 0,
+    separate: bool = False,
 ) -> tuple[Placement | None, int, bool]:
     """:func:`linesim.optimize.exact.exact_cover` for fewer than ``target`` patches under the
     overlap limit of (3.1b); returns (the placement it found or None, the proved lower bound,
@@ -1079,7 +1085,7 @@ def _search_all_centres(
         defect, r, target, accept, incumbent_centres=incumbent_centres,
         dmin=dmin, push=_push_apart if dmin > 0 else None, deadline=deadline,
         random_starts=cfg.exact_starts if random_starts is None else random_starts,
-        bound_rounds=bound_rounds,
+        bound_rounds=bound_rounds, improve_rounds=improve_rounds, separate=separate,
     )
     lb = max(res.lower_bound, lb_floor)
     stopped = inc.stopped_early or res.stopped_early
