@@ -37,6 +37,10 @@ MOVED: dict[tuple[str, str], str] = {
     ("robot", "camera_dropout"): "control.camera.dropout",
     ("robot", "camera1_fov"): "control.camera.view_1",
     ("robot", "camera2_fov"): "control.camera.view_2",
+    ("placement", "exact_budget"): "optimizer.placement.exact_rounds and exact_starts (the "
+                                   "exact method is bounded by work, so every machine "
+                                   "computes the same programs; optimizer.placement."
+                                   "time_budget caps its clock if wanted)",
 }
 
 
