@@ -313,6 +313,33 @@ def test_solid_bound_is_an_upper_bound_of_the_exact_fraction():
             assert (_solid_bound(s, cfg, idx) >= ref - 2e-3).all()
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 100_000), st.floats(0.8, 3.0), st.sampled_from([0.05, 0.10, 0.2]))
+def test_scan_skips_exactly_the_poses_whose_full_bounds_fail(seed, size, threshold):
+    # the scan's early exit measures only the patches that can fail, most surrounded
+    # first; it must skip exactly the poses whose full set of bounds
+    # (solid_upper_bounds, patch by patch) fails the threshold
+    from linesim.optimize import _placement_kernels as kern
+    from linesim.optimize.placement import _search, _solid_bound
+
+    rng = np.random.default_rng(seed)
+    cfg = PlacementConfig(min_solid_fraction=threshold, max_patches=100)
+    d = defect(rng, size)
+    s = _search(d, cfg, None)
+    flat = s.counts.reshape(-1)
+    shape = s.counts.shape
+    for f in rng.choice(flat.size, 12, replace=False):
+        order = np.array([f], dtype=np.int64)
+        first = np.array([0.0, 0.0, 1.0])  # as after the first skipped pose: early exit on
+        j, passed = kern.scan_solid_bounds(s.rx, s.ry, order, flat, 0, 1, shape[1], shape[2],
+                                           cfg.step_x, cfg.step_y, cfg.radius, 100,
+                                           threshold, first)
+        idx = tuple(int(a) for a in np.unravel_index(f, shape))
+        full = _solid_bound(s, cfg, idx)
+        assert passed == (not (full.min() * (1 + 1e-3) < threshold))
+        assert j == (0 if passed else 1)
+
+
 def test_one_circle_test_saves_the_patch_the_lattice_cannot():
     # A disk of radius 0.95 R fits one patch, but no hexagon of side R holds it (inradius
     # 0.866 R), so the thesis's method needs two; the exact one-circle test gives one.

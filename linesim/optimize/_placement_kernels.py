@@ -401,6 +401,28 @@ def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bound
     a_circle = math.pi * radius * radius
     a_seg = (a_circle - a_hex) / 6.0
     nb = _SQRT3 * radius
+    if early:
+        # Only whether some bound fails matters here, which does not depend on the order in
+        # which the patches are measured: the most surrounded patches first, and none whose
+        # free circular segments alone keep its bound above the threshold (the clipped area
+        # is at most the hexagon's, so the bound is at least (6 - occupied) a_seg / a_circle;
+        # margin 1e-6 of a hexagon for rounding).  Their bounds are left infinite: a pose
+        # that no patch fails passes either way.
+        occ = _occupied(out, n, nb, radius)
+        for level in range(6, -1, -1):
+            low = ((6 - level) * a_seg - 1e-6 * a_hex) / a_circle
+            sure = low * (1 + 1e-3) >= threshold
+            for q in range(n):
+                if occ[q] != level:
+                    continue
+                if sure:
+                    bounds[q] = np.inf
+                    continue
+                inter, buf = _clip_area(px, py, out[q, 0], out[q, 1], radius, buf)
+                bounds[q] = (a_hex - inter + (6 - level) * a_seg) / a_circle
+                if bounds[q] * (1 + 1e-3) < threshold:
+                    return -1
+        return n
     # the loop of ``solid_upper_bounds``, patch by patch
     for q in range(n):
         occupied = 0
@@ -411,9 +433,21 @@ def _pose_bound(rx, ry, f, n_y, n_x, step_x, step_y, radius, cnt, centers, bound
                     occupied += 1
         inter, buf = _clip_area(px, py, out[q, 0], out[q, 1], radius, buf)
         bounds[q] = (a_hex - inter + (6 - occupied) * a_seg) / a_circle
-        if early and bounds[q] * (1 + 1e-3) < threshold:
-            return -1
     return n
+
+
+@njit(cache=True)
+def _occupied(centers, n, nb, radius):
+    """Lattice neighbours (centre distance sqrt(3) R) of each of the first ``n`` centres
+    among them, as ``solid_upper_bounds`` counts them."""
+    occ = np.zeros(n, dtype=np.int64)
+    for q in range(n):
+        for j in range(n):
+            if j != q:
+                d = math.hypot(centers[q, 0] - centers[j, 0], centers[q, 1] - centers[j, 1])
+                if abs(d - nb) < 1e-6 * radius:
+                    occ[q] += 1
+    return occ
 
 
 @njit(cache=True)
