@@ -3,9 +3,9 @@
 In the Move-Out State XY-Table 2's belts and Conveyor 2 move the panel out until it is clear
 of LB23; Conveyor 2 then carries it on (``outfeed_clearance`` past LB23) and hands it on to
 the next station, which may make it wait there.  Conveyor 2 holds one panel: it is a
-:class:`simpy.Resource` of capacity 1, requested at move-out and released once the panel has
-been handed on, so that XY-Table 2 waits (the robot is *blocked*) while the previous panel
-is still on it.
+resource of one unit (:class:`~linesim.plant.exclusive.Exclusive`), requested at move-out
+and released once the panel has been handed on, so that XY-Table 2 waits (the robot is
+*blocked*) while the previous panel is still on it.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from typing import Any
 import simpy
 from simpy.resources.resource import Request
 
+from linesim.plant.exclusive import Exclusive
 from linesim.plant.robot.context import RobotContext
 from linesim.plant.robot.job import PanelOnLine
 from linesim.plant.robot.motion import conveyor_move
@@ -28,19 +29,21 @@ class Conveyor2:
 
     def __init__(self, robot: RobotContext) -> None:
         self.robot = robot
-        self.place = simpy.Resource(robot.env, capacity=1)
+        self.place = Exclusive(robot.env)
         #: panels moved out and not yet handed on, in order
         self.panels: list[PanelOnLine] = []
 
-    def request(self) -> Generator[simpy.Event, Any, Request]:
+    def request(self) -> Generator[simpy.Event, Any, Request | None]:
         """Wait until Conveyor 2 is free for the next panel (the robot is blocked while the
-        previous one cannot be handed on); returns the request to pass to :meth:`move_out`."""
+        previous one cannot be handed on); returns the request to pass to :meth:`carry_on`
+        (None: free at once)."""
+        if self.place.seize():
+            return None
         r = self.robot
         req = self.place.request()
-        if not req.triggered:
-            r.flow("blocked")
-            yield req
-            r.flow("unblocked")
+        r.flow("blocked")
+        yield req
+        r.flow("unblocked")
         return req
 
     def move_out(self, panel: PanelOnLine) -> float:
@@ -51,7 +54,7 @@ class Conveyor2:
         return conveyor_move(self.robot, panel, cfg.x_lb23 + panel.job.length,
                              "table2+conveyor2")
 
-    def carry_on(self, panel: PanelOnLine, req: Request) -> Generator:
+    def carry_on(self, panel: PanelOnLine, req: Request | None) -> Generator:
         """Carry the moved-out panel on until it is clear of the robot, hand it on (the
         robot's ``on_leave``; the next station may make it wait) and free the conveyor."""
         r = self.robot
@@ -64,7 +67,7 @@ class Conveyor2:
             if isinstance(res, simpy.events.Event):
                 yield res
         self.panels.remove(panel)
-        self.place.release(req)
+        self.place.hand_back(req)
         panel.left = r.env.now
         r.finished += 1
         r.log.event(r.env.now, r.name, "leave", panel.id)

@@ -13,7 +13,6 @@ from linesim.plant.robot.context import RobotContext
 from linesim.plant.robot.job import PanelOnLine, RobotStep, StepKind
 from linesim.plant.robot.positioning import Positioning
 from linesim.plant.robot.tool import Tool
-from linesim.plant.signal import Signal
 
 __all__ = ["Table"]
 
@@ -21,8 +20,8 @@ __all__ = ["Table"]
 class Table:
     """One xy-table's bookkeeping: state, panel, lift, clamps, lateral slide position.
 
-    ``state_changed`` fires at every transition of the state machine, so that a process
-    waiting for the table to reach a state wakes only when its state changes.
+    A process waiting for the table to reach some states (:meth:`wait_for`) wakes only at a
+    transition into one of them, not at every transition.
     """
 
     #: the positioning mode of the empty table (5.2.1, first mode)
@@ -50,7 +49,8 @@ class Table:
         self.clamped = False
         self.y = y
         self.last_change = 0.0
-        self.state_changed = Signal(robot.env)
+        # the events of the processes waiting for the table to enter a state, by state
+        self._awaited: dict[IntEnum, list[simpy.Event]] = {}
         self._env, self._log = robot.env, robot.log  # (bound once: ~10^5 transitions a shift)
 
     def enter(self, state: IntEnum) -> None:
@@ -61,12 +61,19 @@ class Table:
         panel = self.panel
         self._log.state(now, self.component, code, name,
                         None if panel is None else panel.job.panel)
-        self.state_changed.fire()
+        waiting = self._awaited.pop(state, None)
+        if waiting is not None:
+            for ev in waiting:
+                if not ev.triggered:  # (also awaited in another state, entered before)
+                    ev.succeed()
 
     def wait_for(self, *states: IntEnum) -> Generator:
-        """Wait until the table is in one of ``states``."""
+        """Wait until the table is in one of ``states`` (woken by a transition into one)."""
         while self.state not in states:
-            yield self.state_changed.wait()
+            ev = self._env.event()
+            for s in states:
+                self._awaited.setdefault(s, []).append(ev)
+            yield ev
 
     def assign(self, panel: PanelOnLine | None) -> None:
         """The panel data set the table works on (None: deleted)."""
