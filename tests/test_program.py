@@ -168,6 +168,37 @@ def test_json_round_trip():
         Program.from_dict({**prog.to_dict(), "format": 7})
 
 
+def test_json_text_reads_back_as_the_standard_library_reads_it():
+    # the text (orjson) is plain JSON: the standard library reads it as the data of to_dict,
+    # and the standard library's own text of that data reads back as the same program (every
+    # float, every move equal and hashing alike)
+    import dataclasses
+    rng = np.random.default_rng(5)
+    for _ in range(CASES):
+        prog = build(random_panel(rng))
+        text = prog.to_json()
+        assert json.loads(text) == json.loads(json.dumps(prog.to_dict()))
+        back = Program.from_json(json.dumps(prog.to_dict()))
+        assert back == prog and Program.from_json(text.encode()) == prog
+        assert [hash(m) for m in back.moves] == [hash(m) for m in prog.moves]
+        assert [repr(m) for m in back.moves] == [repr(m) for m in prog.moves]
+    # a move written with its optional fields left out still reads (the defaults)
+    d = prog.to_dict()
+    d["moves"] = [{k: v for k, v in m.items() if k not in ("defect_id", "patch")}
+                  for m in d["moves"]]
+    assert all(m.defect_id is None and m.patch is None for m in Program.from_dict(d).moves)
+    # NaN and infinity are no JSON: refused, as json.dumps(allow_nan=False) refuses them
+    nan_move = dataclasses.replace(prog.moves[1], duration=float("nan"))
+    for bad in (dataclasses.replace(prog, moves=(prog.moves[0], nan_move, *prog.moves[2:])),
+                dataclasses.replace(prog, meta={"bound": [1.0, float("inf")]}),
+                dataclasses.replace(prog, width=float("-inf"))):
+        with pytest.raises(ValueError, match="not JSON compliant"):
+            bad.to_json()
+    # numpy numbers are written as the Python numbers they equal
+    np_meta = dataclasses.replace(prog, meta={"n": np.int64(3), "x": np.float64(0.1)})
+    assert json.loads(np_meta.to_json())["meta"] == {"n": 3, "x": 0.1}
+
+
 def test_rejected_programs_say_why():
     rng = np.random.default_rng(4)
     short = build(random_panel(rng, length=0.6))
