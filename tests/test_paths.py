@@ -333,3 +333,36 @@ def test_any_input_gives_a_valid_path_with_its_true_cost(pts, method, cost):
     assert res.cost == pytest.approx(
         path_cost(cost_matrix(xy, cost), res.order), rel=1e-12, abs=1e-15
     )
+
+
+@settings(max_examples=60, deadline=None)
+@given(labels=st.lists(st.integers(-3, 6), min_size=2, max_size=14), data=st.data())
+def test_clusters_of_integer_labels_are_numpys_grouping(labels, data):
+    # integer labels are grouped in Python; numpy's np.unique grouping (what float labels
+    # take) is the reference: the same groups, in the same order, members ascending
+    from linesim.optimize.paths.planner import _clusters
+
+    n = len(labels)
+    s = data.draw(st.integers(0, n - 1))
+    e = data.draw(st.integers(0, n - 1).filter(lambda v: v != s))
+    got = _clusters(np.array(labels, dtype=np.int64), n, s, e)
+    want = _clusters(np.array(labels, dtype=np.float64), n, s, e)
+    assert [g.tolist() for g in got] == [g.tolist() for g in want]
+    assert all(g.dtype == np.intp for g in got)
+
+
+@settings(max_examples=60, deadline=None)
+@given(xy=st.lists(st.tuples(st.floats(0, 3), st.floats(0, 0.6)), min_size=2, max_size=12),
+       data=st.data())
+def test_left_to_right_is_the_ascending_x_order_between_the_ends(xy, data):
+    # (3.8) against a plain sort: interior nodes by x, then y, then index
+    from linesim.optimize.paths.methods import PathProblem, left_to_right
+
+    pts = np.array(xy, dtype=np.float64)
+    n = len(pts)
+    s = data.draw(st.integers(0, n - 1))
+    e = data.draw(st.integers(0, n - 1).filter(lambda v: v != s))
+    inner = sorted((i for i in range(n) if i not in (s, e)),
+                   key=lambda i: (pts[i, 0], pts[i, 1], i))
+    got = left_to_right(PathProblem(pts, s, e))
+    assert got.tolist() == [s, *inner, e] and got.dtype == np.int64

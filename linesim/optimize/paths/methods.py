@@ -80,7 +80,9 @@ class PathMethod(Protocol):
 def left_to_right(problem: PathProblem) -> NDArray[np.int64]:
     """(3.8): the nodes in ascending x (ties by y, then index) between start and end."""
     n = problem.n
-    interior = np.setdiff1d(np.arange(n), [problem.start, problem.end])
+    inner = np.ones(n, dtype=bool)
+    inner[[problem.start, problem.end]] = False
+    interior = np.flatnonzero(inner)  # (ascending; np.setdiff1d's answer at a tenth the cost)
     key = np.lexsort((interior, problem.xy[interior, 1], problem.xy[interior, 0]))
     return np.concatenate(([problem.start], interior[key], [problem.end])).astype(np.int64)
 

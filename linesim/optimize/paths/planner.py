@@ -88,8 +88,17 @@ def _clusters(labels: ArrayLike, n: int, start: int, end: int) -> list[NDArray[n
     lab = np.asarray(labels)
     if lab.shape != (n,):
         raise ValueError(f"clusters must give one label per node, shape ({n},), got {lab.shape}")
-    _, inv = np.unique(lab, return_inverse=True)
-    groups = [np.flatnonzero(inv == g) for g in range(inv.max() + 1)]
+    if lab.dtype.kind in "iu":
+        # integer labels (the program's defects): grouped in Python, which for the few
+        # nodes of a zone costs a fraction of np.unique; the same groups, in the same order
+        # (by label, members ascending)
+        members: dict[int, list[int]] = {}
+        for i, v in enumerate(lab.tolist()):
+            members.setdefault(v, []).append(i)
+        groups = [np.array(members[v], dtype=np.intp) for v in sorted(members)]
+    else:
+        _, inv = np.unique(lab, return_inverse=True)
+        groups = [np.flatnonzero(inv == g) for g in range(inv.max() + 1)]
     if len(groups) > 1:
         # The start and end node must begin / finish the path; if they share a cluster
         # with other clusters around, that cluster cannot be visited in one go: split it.
@@ -116,6 +125,7 @@ def plan_path(
     y_free: ArrayLike | None = None,
     rng: np.random.Generator | None = None,
     time_budget: float | None = None,
+    _cost: bool = True,
 ) -> PathResult:
     """Minimum-cost Hamiltonian path through the nodes ``xy`` [m] (3.2.2, (3.6) - (3.7)).
 
@@ -193,7 +203,8 @@ def plan_path(
         order, status = _plan_clustered(
             pts, groups, s, e, method, cost, limits, free, config, rng, deadline
         )
-    j = _order_cost(pts, order, cost, limits, free)
+    # (``_cost=False``: a caller that uses only the order, the processing program, skips J)
+    j = _order_cost(pts, order, cost, limits, free) if _cost else float("nan")
     return PathResult(order, j, method, cost, time.perf_counter() - t0, status)
 
 
