@@ -214,10 +214,20 @@ def _lens_area(d: np.ndarray, radius: float) -> np.ndarray:
     return 2.0 * radius**2 * np.arccos(u) - 0.5 * d * np.sqrt(np.maximum(4 * radius**2 - d**2, 0))
 
 
+@functools.lru_cache(maxsize=64)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.triu_indices(n, 1)``, read-only and made once per ``n`` (numpy builds an n x n
+    mask each call, 100 us: more than the rest of a lattice pose's constraint check)."""
+    i, j = np.triu_indices(n, 1)
+    i.flags.writeable = False
+    j.flags.writeable = False
+    return i, j
+
+
 def _pair_distances(centers: np.ndarray) -> np.ndarray:
     if len(centers) < 2:
         return np.zeros(0)
-    i, j = np.triu_indices(len(centers), 1)
+    i, j = _pairs(len(centers))
     return np.hypot(*(centers[i] - centers[j]).T)
 
 
@@ -316,7 +326,7 @@ def check_constraints(
         wood = _WoodArea(defect, outline)
     i = j = np.zeros(0, dtype=np.int64)
     if n > 1:
-        i, j = np.triu_indices(n, 1)
+        i, j = _pairs(n)
         close = np.hypot(*(centers[i] - centers[j]).T) < 2 * r
         i, j = i[close], j[close]
     lattice_overlap = cfg.max_overlap_fraction <= LATTICE_OVERLAP_FRACTION * (1 + 1e-5)
