@@ -12,14 +12,22 @@ they read), so any change there recompiles every kernel once (about 20 s), and n
 is ever loaded.  A kernel can only call compiled code and read constants, so the rest of the
 package (the plant, the record, the report) cannot be inlined into one, and changing it
 recompiles nothing.  Functions of other packages keep numba's own behaviour.  Imported by
-``linesim/__init__.py`` before any kernel module.
+the kernel subpackages (``motion``, ``control``, ``optimize``) before any kernel module;
+importing it does not import numba: the locators go in when numba's caching module is first
+imported (a run that compiles nothing never imports numba).
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
+import sys
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -89,4 +97,39 @@ def install() -> bool:
     return True
 
 
-INSTALLED = install()
+#: Whether the wrapped locators are in place (:func:`install`; False until numba's caching
+#: module is imported, see :class:`_InstallOnImport`).
+INSTALLED = False
+
+_CACHING = "numba.core.caching"
+
+
+class _InstallOnImport(importlib.abc.MetaPathFinder):
+    """Installs the locators right after numba's caching module is first imported, before
+    any ``@njit(cache=True)`` is applied (numba's decorators read the locator list then):
+    importing this module does not import numba, so a run that compiles nothing (a warm
+    kinematic run) never loads it."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None
+                  ) -> importlib.machinery.ModuleSpec | None:
+        if name != _CACHING:
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        run = spec.loader.exec_module
+
+        def exec_module(module: ModuleType) -> None:
+            global INSTALLED
+            run(module)
+            INSTALLED = install()
+
+        spec.loader.exec_module = exec_module  # type: ignore[method-assign]
+        return spec
+
+
+if _CACHING in sys.modules:
+    INSTALLED = install()
+elif not any(isinstance(f, _InstallOnImport) for f in sys.meta_path):
+    sys.meta_path.insert(0, _InstallOnImport())

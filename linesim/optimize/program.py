@@ -46,8 +46,6 @@ from numpy.typing import ArrayLike
 
 from linesim.config import ProgramConfig
 from linesim.config.control import PanelMode
-from linesim.optimize.costs import pair_costs
-from linesim.optimize.paths import plan_path
 
 __all__ = [
     "MoveKind",
@@ -272,6 +270,8 @@ class _Assembler:
         targets = np.array([r[2] for r in rows], dtype=np.float64)
         dur = [0.0]  # the feed-in position is where the program starts
         if len(rows) > 1:
+            from linesim.optimize.costs import pair_costs  # (numba: a program being built)
+
             free = [r[3] for r in rows[1:]]
             d = pair_costs(targets[:-1], targets[1:], "time", self.config.limits, y_free=free)
             dur += [float(x) for x in d]
@@ -369,6 +369,8 @@ def _plan_zone(start_xy, end_xy, end_y_free, patches, clusters, config, rng, bud
     labels = np.concatenate([[-1], clusters, [-2]])
     free = np.zeros(n, dtype=bool)
     free[-1] = end_y_free
+    from linesim.optimize.paths import plan_path  # (numba: a program being built)
+
     res = plan_path(
         xy,
         config.path.method,

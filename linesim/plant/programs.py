@@ -28,8 +28,7 @@ from typing import Any, Protocol
 from linesim._code_digest import code_digest
 from linesim._process import die_with_parent
 from linesim.config.path import ProgramConfig
-from linesim.optimize import Program, build_program, place_patches, sanity_check
-from linesim.optimize.program import warm_up
+from linesim.optimize import Program
 from linesim.panels import Panel
 from linesim.panels.io import PanelDataError
 from linesim.panels.stock import (
@@ -104,6 +103,12 @@ class ComputedProgram:
 
 def compute_program(panel: Panel, side: str, optimizer: ProgramConfig) -> ComputedProgram:
     """Run the optimisation stack for one side (sanity, placement, path, program)."""
+    # the stack (shapely, SciPy, compiled kernels) is imported with the first program computed:
+    # a run whose programs all come from the cache does not import it
+    from linesim.optimize.placement import place_patches
+    from linesim.optimize.program import build_program
+    from linesim.optimize.sanity import sanity_check
+
     t0 = time.perf_counter()
     try:
         program = build_program(panel, side, optimizer, placer=place_patches,
@@ -256,6 +261,8 @@ class ProgramProvider:
         if todo and not self._warm:
             # Compile the kernels here before the pool forks its workers (at its first
             # task), so that they inherit them instead of each compiling or loading them.
+            from linesim.optimize.program import warm_up
+
             warm_up(self.optimizer)
             self._warm = True
         task: list[tuple[int, str, list[str]]] = []

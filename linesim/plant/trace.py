@@ -13,7 +13,6 @@ from numpy.typing import NDArray
 
 from linesim.config import RobotConfig, RobotLimits
 from linesim.config.control import CameraParams
-from linesim.motion import p2p_trajectory
 from linesim.plant.kinematics import conveyor_position
 
 #: A panel edge within this distance [m] of a barrier or a field-of-view edge counts as
@@ -26,6 +25,8 @@ def _p2p_distance(t: NDArray, d: float, v: float, a: float, j: float) -> NDArray
     """Distance covered at ``t`` by the rest-to-rest move over ``d`` (3.36 - 3.38)."""
     if d == 0.0:
         return np.zeros_like(t)
+    from linesim.motion import p2p_trajectory  # (compiled code: imported when first used)
+
     return p2p_trajectory(0.0, d, v, a, j).sample(t)[0]
 
 
