@@ -131,7 +131,9 @@ class RunResult:
     """What a run produced: KPIs, tables (pandas), the output folder and its files."""
 
     kpis: dict[str, Any]
-    tables: dict[str, pd.DataFrame]
+    #: every table of the run; with an output folder, those that grow with the horizon are
+    #: read from its results store when first asked for
+    tables: Mapping[str, pd.DataFrame]
     layout: PlantLayout
     out: Path | None = None
     files: dict[str, Path] = field(default_factory=dict)
@@ -360,14 +362,12 @@ def _open_stage(out):
 
 def _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_cb, source,
               report, t_wall) -> RunResult:
-    from linesim.record.log import STREAMED
     from linesim.record.store import RESULTS_FILE, ResultsWriter
 
     # the results store is written while the run goes on: the state, signal, event, motion,
-    # positioning and patch records stream to it in chunks (memory does not grow with the
-    # horizon)
-    # (and kept as typed columns, from which the tables are made without reading them back)
-    writer = None if stage is None else ResultsWriter(stage.file(RESULTS_FILE), keep=STREAMED)
+    # positioning and patch records stream to it in chunks, and the KPIs, the Parquet files
+    # and the report read them back a part at a time (memory does not grow with the horizon)
+    writer = None if stage is None else ResultsWriter(stage.file(RESULTS_FILE))
     try:
         return _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check,
                               report_cb, source, report, t_wall, writer)
@@ -397,7 +397,8 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
         plant.end = plant.env.now
     plant.collect(interrupted=interrupted)
     repository.close()
-    tables = plant.log.frames()
+    # with a results store, the tables that grow with the horizon are in it, not here
+    tables = plant.log.frames(streamed=writer is None)
     scanned = {st.panel.id for st in plant.states.values() if st.scanned is not None}
     tables["defects"] = _defects_table([st.panel for st in plant.states.values()
                                         if st.panel.id in scanned])
@@ -405,7 +406,9 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
              for side, f in st.facts.items()}
     tables["programs"] = _programs_table(
         {k: c for k, c in provider.ready.items() if k[0] in scanned}, facts)
-    kpis = compute_kpis(tables, end=plant.end, warmup=hz.warmup * 3600.0)
+    store = None if writer is None else writer.source(tables)
+    kpis = compute_kpis(tables if store is None else store, end=plant.end,
+                        warmup=hz.warmup * 3600.0)
     kpis["simulated_seconds"] = plant.end
     kpis["wall_seconds"] = time.perf_counter() - t_wall
     kpis["events"] = plant.env.processed  # SimPy events processed (a run statistic)
@@ -419,6 +422,16 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
                        repo_path=repo_path, status="interrupted" if interrupted else "complete",
                        writer=writer)
     return result
+
+
+def _tables_of(store, result: RunResult) -> None:
+    """The run's tables once its outputs are in place: the held ones, and the streamed ones
+    read from its results store when asked for (:class:`linesim.record.store.StoreTables`)."""
+    from linesim.record.log import STREAMED
+    from linesim.record.store import StoreTables
+
+    if store is not None and "store" in result.files:
+        result.tables = StoreTables(result.files["store"], store.held, STREAMED)
 
 
 def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, report, *,
@@ -441,19 +454,27 @@ def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, rep
             "python": platform.python_version(), "status": status}
     files = {}
     pngs = None
+    # with a results store written during the run, its tables are read from it a part at a
+    # time (the report: what it draws) while it is completed
+    store = None if writer is None else writer.source(tables)
+    drawn = tables
     if report:  # the report's PNGs are drawn in a worker process while the store is written
-        from linesim.report import start_pngs
+        from linesim.report import report_tables, start_pngs
 
-        pngs = start_pngs(stage.path, tables, kpis, meta)
+        if store is not None:
+            drawn = report_tables(store, kpis)
+        pngs = start_pngs(stage.path, drawn, kpis, meta)
     try:
         if writer is None:
             files["store"] = write_store(stage.file(RESULTS_FILE), tables, kpis, meta)
+            parquet = export_parquet(tables, stage.file("parquet"))
         else:  # the run streamed most of its event-log tables to it already
             for name, df in tables.items():
                 if name not in STREAMED:
                     writer.append_frame(name, df)
+            parquet = export_parquet(store, stage.file("parquet"))
             files["store"] = writer.finish(kpis, meta)
-        for p in export_parquet(tables, stage.file("parquet")):
+        for p in parquet:
             files[p.stem + ".parquet"] = p
         with atomic_open(stage.file("kpis.json")) as f:
             f.write(json.dumps(kpis, indent=2, default=float))
@@ -467,9 +488,10 @@ def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, rep
     if report:
         from linesim.report import write_report
 
-        files["report"] = write_report(stage.path, tables, kpis, meta, pngs=pngs)
+        files["report"] = write_report(stage.path, drawn, kpis, meta, pngs=pngs)
     stage.commit(replaces=RUN_OUTPUTS)
     result.files.update({k: stage.out / p.relative_to(stage.path) for k, p in files.items()})
+    _tables_of(store, result)
 
 
 def _defects_table(panels) -> pd.DataFrame:

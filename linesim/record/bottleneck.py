@@ -38,11 +38,15 @@ for example, breaks as active.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from linesim.record.source import TableSource
 
 #: Active states by component kind (the rest is inactive).  The stations' own work states
 #: and ``down`` (in repair, Roser 2001: "being repaired ... is active") are active;
@@ -395,6 +399,15 @@ def station_periods(states: pd.DataFrame, patches: pd.DataFrame | None,
         if robots is None:
             robots = robot_states(states, patches, active, parts_decide)
         parts.append(active_periods(robots, {"robot": active["robot"]}))
+    return merged_periods(parts)
+
+
+def merged_periods(parts: Iterable[Periods]) -> Periods:
+    """Active periods of several sets of components, as one sorted by start, then name."""
+    parts = list(parts)
+    if not parts:
+        e = np.array([], dtype=float)
+        return Periods(np.array([], dtype=object), e, e.copy())
     comp = np.concatenate([p.component for p in parts])
     start = np.concatenate([p.start for p in parts])
     end = np.concatenate([p.end for p in parts])
@@ -405,16 +418,117 @@ def station_periods(states: pd.DataFrame, patches: pd.DataFrame | None,
 def station_names(states: pd.DataFrame,
                   active: Mapping[str, Iterable[str]] | None = None) -> list[str]:
     """The stations of a run: scanner, fingerprinters, turners and robots."""
+    return stations_of(states["component"].astype(str).unique(), active)
+
+
+def stations_of(components: Iterable[str],
+                active: Mapping[str, Iterable[str]] | None = None) -> list[str]:
+    """The stations among the components of a states table (a robot by its flow)."""
     active = ACTIVE_STATES if active is None else active
     kinds = {k for k in active if k in STATION_KINDS}
     out = set()
-    for c in states["component"].astype(str).unique():
+    for c in components:
         k = component_kind(c)
         if k in kinds:
             out.add(c)
         elif k == "flow" and "robot" in kinds:
             out.add(station_name(c))
     return sorted(out)
+
+
+# -- a run part by part ---------------------------------------------------------------------
+
+#: The kinds of component that belong to a robot in the states table (its tool's states
+#: come from the patches table).
+ROBOT_COMPONENT_KINDS = ("flow", "table1", "table2")
+
+
+@dataclass(frozen=True)
+class Part:
+    """One part of a run's states (:func:`run_parts`): a robot's flow and tables with its
+    patches (``robot`` its name), or one other component (``robot`` None)."""
+
+    robot: str | None
+    components: tuple[str, ...]
+    states: pd.DataFrame
+    patches: pd.DataFrame | None  # the robot's patches (its tool), if it has any
+
+
+def run_parts(source: TableSource) -> Iterator[Part]:
+    """A run's states (and patches) a part at a time, each in the tables' order: every robot
+    (its flow, XY-Tables and tool) in name order, then every other component.  Each figure
+    of this module is computed within one part, so the parts give the figures of the whole
+    tables (:mod:`linesim.record.source`) while only one part is read at a time."""
+    comps = source.names("states", "component")
+    stations = source.names("patches", "station") if source.has("patches") else []
+    robots: dict[str, list[str]] = {}
+    others = []
+    for c in comps:
+        if component_kind(c) in ROBOT_COMPONENT_KINDS:
+            robots.setdefault(c.rsplit(".", 1)[0], []).append(c)
+        else:
+            others.append(c)
+    for s in stations:
+        robots.setdefault(s, [])
+    empty = pd.DataFrame(columns=["component", "state", "state_name", "panel", "start", "end"])
+    for r in sorted(robots):
+        members = tuple(robots[r])
+        st = source.rows("states", "component", members) if members else empty
+        pa = source.rows("patches", "station", [r]) if r in stations else None
+        yield Part(r, members, st, pa)
+    for c in others:
+        yield Part(None, (c,), source.rows("states", "component", [c]), None)
+
+
+@dataclass
+class PartsAnalysis:
+    """What :func:`analyse_parts` collects from the parts of a run."""
+
+    components: list[str]  # of the states table
+    periods: list[Periods]  # of the stations, part by part (:func:`station_periods`)
+    within: dict[str, dict]  # robot -> its parts' bottleneck (see bottleneck_analysis)
+
+
+def part_periods(part: Part, active: Mapping[str, Iterable[str]] | None = None,
+                 parts_decide: Iterable[str] | None = None,
+                 robots: pd.DataFrame | None = None) -> Periods:
+    """The active periods of the station a part is (:func:`station_periods` of the part;
+    ``robots``: :func:`robot_states` of a robot's part, if the caller has it)."""
+    active = ACTIVE_STATES if active is None else active
+    if part.robot is None:
+        own = {k: v for k, v in active.items() if k in STATION_KINDS and k != "robot"}
+        return active_periods(part.states, own)
+    if "robot" not in active:
+        return merged_periods([])
+    if robots is None:
+        robots = robot_states(part.states, part.patches, active, parts_decide)
+    return active_periods(robots, {"robot": active["robot"]})
+
+
+def analyse_part(part: Part, t0: float, t1: float, out: PartsAnalysis,
+                 active: Mapping[str, Iterable[str]] | None = None,
+                 parts_decide: Iterable[str] | None = None,
+                 robots: pd.DataFrame | None = None) -> None:
+    """Add a part's station periods and, for a robot, its parts' bottleneck to ``out``
+    (``robots``: :func:`robot_states` of the part, if the caller has it)."""
+    active = ACTIVE_STATES if active is None else active
+    out.components.extend(part.components)
+    out.periods.append(part_periods(part, active, parts_decide, robots))
+    if part.robot is None:
+        return
+    # within the robot: its xy-tables and tool
+    part_kinds = {k: v for k, v in active.items() if k in PART_KINDS}
+    tools = tool_states(part.patches)
+    parts_states = pd.concat([part.states, tools], ignore_index=True) if len(tools) \
+        else part.states
+    comps = parts_states["component"].astype(str)
+    members = [c for c in comps.unique() if component_kind(c) in part_kinds]
+    if not members:
+        return
+    sub = parts_states[comps.isin(members)]
+    w = bottleneck_walk(active_periods(sub, part_kinds))
+    sh = bottleneck_shares(w, t0, t1, members)
+    out.within[part.robot] = {"component": main_bottleneck(sh), "parts": sh}
 
 
 def bottleneck_analysis(states: pd.DataFrame, patches: pd.DataFrame, t0: float, t1: float,
@@ -427,11 +541,22 @@ def bottleneck_analysis(states: pd.DataFrame, patches: pd.DataFrame, t0: float, 
     scanner, fingerprinters, turners and robots (:func:`robot_states`: their flow and
     parts); within each robot its xy-tables and tool, by the same method among themselves.
     """
+    from linesim.record.source import FrameSource
+
+    got = PartsAnalysis([], [], {})
+    for part in run_parts(FrameSource({"states": states, "patches": patches})):
+        analyse_part(part, t0, t1, got, active, parts_decide)
+    return bottleneck_summary(got, t0, t1, active)
+
+
+def bottleneck_summary(got: PartsAnalysis, t0: float, t1: float,
+                       active: Mapping[str, Iterable[str]] | None = None) -> dict:
+    """:func:`bottleneck_analysis` from what :func:`analyse_part` collected of every part."""
     active = ACTIVE_STATES if active is None else active
     span = t1 - t0
-    per = station_periods(states, patches, active, parts_decide)
+    per = merged_periods(got.periods)
     walk = bottleneck_walk(per)
-    stations = station_names(states, active)
+    stations = stations_of(got.components, active)
     shares = bottleneck_shares(walk, t0, t1, stations)
     covered = 0.0
     if span > 0 and len(walk.chain):
@@ -449,22 +574,7 @@ def bottleneck_analysis(states: pd.DataFrame, patches: pd.DataFrame, t0: float, 
         "no_bottleneck": max(0.0, 1.0 - covered) if span > 0 else 0.0,
         "stations": shares,
     }
-    # within each robot: its xy-tables and tool
-    part_kinds = {k: v for k, v in active.items() if k in PART_KINDS}
-    tools = tool_states(patches)
-    parts_states = pd.concat([states, tools], ignore_index=True) if len(tools) else states
-    comps = parts_states["component"].astype(str)
-    robots: dict[str, list[str]] = {}
-    for c in comps.unique():
-        if component_kind(c) in part_kinds:
-            robots.setdefault(c.rsplit(".", 1)[0], []).append(c)
-    within = {}
-    for robot, members in sorted(robots.items()):
-        sub = parts_states[comps.isin(members)]
-        w = bottleneck_walk(active_periods(sub, part_kinds))
-        sh = bottleneck_shares(w, t0, t1, members)
-        within[robot] = {"component": main_bottleneck(sh), "parts": sh}
-    out["within"] = within
+    out["within"] = dict(sorted(got.within.items()))
     # within each line: its own stations among themselves (the lines run in parallel, so
     # the plant's bottleneck is one of the lines' bottlenecks)
     lines: dict[str, list[str]] = {}

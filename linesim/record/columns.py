@@ -34,10 +34,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-__all__ = ["TypedColumns"]
+__all__ = ["TEXT_DTYPE", "TypedColumns"]
 
 #: pandas' text dtype, as it reads a column of strings (NaN for a missing value)
-_TEXT = pd.StringDtype(na_value=np.nan)
+TEXT_DTYPE = pd.StringDtype(na_value=np.nan)
 
 
 class TypedColumns:
@@ -139,7 +139,7 @@ def _column(chunks: list[tuple[str, np.ndarray]], n: int) -> Any:
             return np.full(n, None, dtype=object)
         if what != "string":
             return None
-        return pd.array(obj, dtype=_TEXT)
+        return pd.array(obj, dtype=TEXT_DTYPE)
     parts = [a for _, a in chunks]
     out = np.concatenate(parts) if len(parts) > 1 else parts[0]
     if kinds <= {"i", "w"}:

@@ -7,6 +7,7 @@ Every KPI covers the window ``[warmup, end]``: events before the warm-up are exc
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -14,10 +15,14 @@ import pandas as pd
 
 from linesim.record.bottleneck import (
     PARTS_WORKING,
-    bottleneck_analysis,
+    PartsAnalysis,
+    analyse_part,
+    bottleneck_summary,
     component_kind,
     robot_states,
+    run_parts,
 )
+from linesim.record.source import TableSource, as_source
 
 #: States that count as "busy" for a station's utilisation, by component kind.  A robot
 #: (:func:`linesim.record.bottleneck.robot_states`) is busy while its flow works and while
@@ -85,25 +90,53 @@ def _time_average(times: np.ndarray, values: np.ndarray, t0: float, t1: float) -
     return float(np.sum(widths * values) / (t1 - t0))
 
 
-def compute_kpis(tables: dict[str, pd.DataFrame], *, end: float, warmup: float = 0.0
-                 ) -> dict[str, Any]:
-    """The KPI summary of a run (a JSON-serialisable dict)."""
+def compute_kpis(tables: Mapping[str, pd.DataFrame] | TableSource, *, end: float,
+                 warmup: float = 0.0) -> dict[str, Any]:
+    """The KPI summary of a run (a JSON-serialisable dict).
+
+    ``tables``: the run's tables, or a :class:`~linesim.record.source.TableSource` (the
+    results store of a run, read a part at a time: the states and patches a robot or a
+    component at a time, of the signals the buffer level only; every figure is the one
+    the whole tables give, :func:`linesim.record.bottleneck.run_parts`)."""
+    source = as_source(tables)
     t0, t1 = min(warmup, end), end
     hours = (t1 - t0) / 3600.0
-    panels = tables["panels"]
-    patches = tables["patches"]
-    states = tables["states"]
+    panels = source.table("panels")
     kpi: dict[str, Any] = {"window": {"start": t0, "end": t1, "hours": hours}}
+
+    # the states and patches part by part: state shares (every robot as a station too:
+    # its flow, with XY-Table 2 or the tool working while XY-Table 1 is starved as a state
+    # of its own, linesim.record.bottleneck), the tools' busy time, the patches in the
+    # window and the bottleneck's active periods
+    own: dict[str, dict[str, float]] = {}
+    derived: dict[str, dict[str, float]] = {}
+    tools: dict[str, float] = {}
+    n_patches = 0
+    parts = PartsAnalysis([], [], {})
+    for part in run_parts(source):
+        own.update(state_shares(part.states, t0, t1))
+        robots = None
+        if part.robot is not None:
+            robots = robot_states(part.states, part.patches)
+            derived.update(state_shares(robots, t0, t1))
+        if part.patches is not None and len(part.patches):
+            g = part.patches
+            n_patches += int(((g["end"] >= t0) & (g["end"] <= t1)).sum())
+            busy = (g["end"].clip(t0, t1) - g["start"].clip(t0, t1)).sum()
+            tools[f"{part.robot}.tool"] = float(busy / (t1 - t0)) if t1 > t0 else 0.0
+        analyse_part(part, t0, t1, parts, robots=robots)
+    # the components of the states table in name order, then the robots
+    shares = {c: own[c] for c in sorted(own)}
+    shares.update({c: derived[c] for c in sorted(derived)})
 
     fin = panels[(panels["fate"] == "outbound") & (panels["finished"] >= t0)]
     n_out = int(len(fin))
-    pat = patches[(patches["end"] >= t0) & (patches["end"] <= t1)]
     kpi["throughput"] = {
         "panels_per_hour": n_out / hours if hours > 0 else 0.0,
-        "patches_per_hour": len(pat) / hours if hours > 0 else 0.0,
+        "patches_per_hour": n_patches / hours if hours > 0 else 0.0,
         "m2_per_hour": float(fin["area"].sum()) / hours if hours > 0 else 0.0,
         "panels_out": n_out,
-        "patches": int(len(pat)),
+        "patches": n_patches,
     }
     lead = (fin["finished"] - fin["scanned"]).to_numpy(float)
     kpi["lead_time"] = (
@@ -127,8 +160,7 @@ def compute_kpis(tables: dict[str, pd.DataFrame], *, end: float, warmup: float =
     wip = _time_average(np.concatenate([[t0], t_sorted[inside]]),
                         np.concatenate([[start_level], level[inside]]), t0, t1)
     kpi["wip"] = {"mean": wip}
-    sig = tables["signals"]
-    buf = sig[sig["signal"] == "buffer.level"]
+    buf = source.rows("signals", "signal", ["buffer.level"])
     if not buf.empty:
         bt, bv = buf["time"].to_numpy(float), buf["value"].to_numpy(float)
         before = bv[bt <= t0]
@@ -139,16 +171,9 @@ def compute_kpis(tables: dict[str, pd.DataFrame], *, end: float, warmup: float =
                                   np.concatenate([[first], bv[inside]]), t0, t1),
             "max": float(max([first, *bv[inside]])),
         }
-    shares = state_shares(states, t0, t1)
-    # every robot as a station: its flow, with XY-Table 2 or the tool working while
-    # XY-Table 1 is starved as a state of its own (linesim.record.bottleneck)
-    shares.update(state_shares(robot_states(states, patches), t0, t1))
     kpi["state_shares"] = dict(sorted(shares.items()))
     util = utilisation(shares)
-    # the patching tool: busy while patching
-    for station, g in patches.groupby("station"):
-        busy = (g["end"].clip(t0, t1) - g["start"].clip(t0, t1)).sum()
-        util[f"{station}.tool"] = float(busy / (t1 - t0)) if t1 > t0 else 0.0
+    util.update(tools)  # the patching tool: busy while patching
     kpi["utilisation"] = dict(sorted(util.items()))
     kpi["blocking"] = {c: sh.get("blocked", 0.0) for c, sh in shares.items()
                        if "blocked" in sh or component_kind(c) in BUSY_STATES}
@@ -162,11 +187,9 @@ def compute_kpis(tables: dict[str, pd.DataFrame], *, end: float, warmup: float =
         f"{f}: {r}": int(n)
         for (f, r), n in rej.assign(cat=cats).groupby(["fate", "cat"]).size().items()
     }
-    ev = tables["events"]
-    misses = ev[ev["event"] == "deadline_miss"]
-    kpi["deadline_misses"] = int(len(misses))
+    kpi["deadline_misses"] = source.count("events", "event", "deadline_miss")
     # the bottleneck by the active-period method (linesim.record.bottleneck)
-    kpi["bottleneck"] = bottleneck_analysis(states, patches, t0, t1)
+    kpi["bottleneck"] = bottleneck_summary(parts, t0, t1)
     main = kpi["bottleneck"]["component"]
     kpi["bottleneck"]["utilisation"] = util.get(main, 0.0) if main else 0.0
     return kpi

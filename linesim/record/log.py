@@ -179,14 +179,15 @@ class EventLog:
         self._open_states.clear()
 
     # -- results -----------------------------------------------------------------------
-    def frames(self) -> dict[str, pd.DataFrame]:
-        """Every table as a DataFrame, sorted by time, with the columns of :data:`SCHEMA`."""
+    def frames(self, *, streamed: bool = True) -> dict[str, pd.DataFrame]:
+        """Every table as a DataFrame, sorted by time, with the columns of :data:`SCHEMA`
+        (``streamed=False``: the tables streamed to the sink are handed to it and left out)."""
         out: dict[str, pd.DataFrame] = {}
         for table, cols in SCHEMA.items():
             if self.sink is not None and table in STREAMED:
                 self._flush(table)
-                # as stored, in time order (stable), as below
-                out[table] = self.sink.frame(table, release=True).reset_index(drop=True)
+                if streamed:  # as stored, in time order (stable), as below
+                    out[table] = self.sink.frame(table, release=True).reset_index(drop=True)
                 continue
             df = pd.DataFrame(rows_as_text(table, self._rows.get(table, [])), columns=list(cols))
             key = next(k for k in ("start", "time", "arrived", "scanned") if k in cols)

@@ -44,14 +44,18 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-from collections.abc import Collection, Iterable, Mapping
+from collections.abc import Collection, Iterable, Iterator, Mapping
 from contextlib import suppress
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
-from linesim.record.columns import TypedColumns
+from linesim.record.columns import TEXT_DTYPE, TypedColumns
+from linesim.record.source import TIME_KEYS, StoreSource, column_names
+from linesim.record.source import select as _select
+from linesim.record.source import time_sorted as _time_sorted
 from linesim.record.store_cache import ProgramStore
 from linesim.record.store_files import (
     RUN_MANIFEST,
@@ -81,7 +85,7 @@ from linesim.record.store_sqlite import (
 __all__ = [
     "REPOSITORY_FILE", "RESULTS_FILE", "RUN_MANIFEST", "RUN_OUTPUTS", "STAGE_PREFIX", "TIME_KEYS",
     "OutputStage", "ProgramStore", "ResultsWriter", "StoreCorrupt", "StoreError", "atomic_open",
-    "entry_name", "export_parquet", "prepare_output_folder", "read_store",
+    "StoreTables", "entry_name", "export_parquet", "prepare_output_folder", "read_store",
     "safe_name", "write_store",
 ]
 
@@ -90,40 +94,6 @@ REPOSITORY_FILE = "repository.sqlite"
 #: Every entry a run may write into its output folder (replaced or removed by the next run,
 #: also in a folder that an older linesim wrote without a manifest).
 RUN_OUTPUTS = (RESULTS_FILE, REPOSITORY_FILE, "parquet", "kpis.json", "report.html", "report")
-
-#: The time column a table is ordered by when read (the first of these it has).
-TIME_KEYS = ("start", "time", "arrived", "scanned")
-
-
-def _select(con: sqlite3.Connection, table: str,
-            only: tuple[str, Collection[Any]] | None = None) -> pd.DataFrame:
-    """A declared table's rows in stored order (with the ``replication`` column if it has
-    one), as pandas reads SQL (numbers coerced); ``only=(column, values)``: just the rows
-    whose ``column`` is one of ``values``."""
-    names = RESULTS.table(table).names
-    if REPLICATION[0] in columns_of(con, table):
-        names = (REPLICATION[0], *names)
-    cols = ", ".join(ident(c) for c in names)
-    where, params = "", ()
-    if only is not None:
-        column, values = only
-        if column not in names:
-            raise ValueError(f"read_store: table {table!r} has no column {column!r}")
-        params = tuple(values)
-        where = f" WHERE {ident(column)} IN ({', '.join('?' * len(params))})"
-    rows = con.execute(f"SELECT {cols} FROM {ident(table)}{where} ORDER BY rowid",
-                       params).fetchall()
-    return pd.DataFrame.from_records(rows, columns=list(names), coerce_float=True)
-
-
-def _time_sorted(df: pd.DataFrame) -> pd.DataFrame:
-    """In time order, stable (replication by replication in a store of replications)."""
-    key = next((k for k in TIME_KEYS if k in df.columns), None)
-    if key is None:
-        return df
-    keys = [REPLICATION[0], key] if REPLICATION[0] in df.columns else [key]
-    return df.sort_values(keys, kind="stable").reset_index(drop=True)
-
 
 class ResultsWriter:
     """A results store being written (see the module docstring)."""
@@ -197,6 +167,12 @@ class ResultsWriter:
             df = _select(self._con, table)
         return _time_sorted(df)
 
+    def source(self, held: Mapping[str, pd.DataFrame] | None = None) -> StoreSource:
+        """The store as written so far, as a source of its tables a part at a time
+        (:class:`~linesim.record.source.StoreSource`; ``held``: the tables the run holds in
+        memory); valid until :meth:`finish`."""
+        return StoreSource(self._con, held)
+
     def finish(self, kpis: Mapping[str, Any], run: Mapping[str, Any]) -> Path:
         """Write the KPIs and the run metadata, and put the complete store in place (with
         every table a complete store has, empty where nothing was appended)."""
@@ -227,6 +203,34 @@ class ResultsWriter:
     def __exit__(self, *exc: Any) -> None:
         if not self.finished:
             self.abort()
+
+
+class StoreTables(Mapping[str, pd.DataFrame]):
+    """The tables of a run whose event-log records went to its results store: the tables
+    the run held (``held``) as they are, each of the ``streamed`` ones read from the store
+    at ``path`` when first asked for (:func:`read_store`), then kept."""
+
+    def __init__(self, path: str | os.PathLike, held: Mapping[str, pd.DataFrame],
+                 streamed: Iterable[str]) -> None:
+        self.path = Path(path)
+        self._held = dict(held)
+        self._names = [*(n for n in streamed if n not in self._held), *self._held]
+
+    def __getitem__(self, name: str) -> pd.DataFrame:
+        if name not in self._held:
+            if name not in self._names:
+                raise KeyError(name)
+            self._held[name] = read_store(self.path, tables=[name])[0][name]
+        return self._held[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __repr__(self) -> str:
+        return f"StoreTables({str(self.path)!r}, {self._names})"
 
 
 def write_store(path: str | os.PathLike, tables: Mapping[str, pd.DataFrame],
@@ -295,15 +299,88 @@ def _read(con: sqlite3.Connection, path: Path, wanted: set[str] | None,
     return tables, meta["kpis"], meta["run"]
 
 
-def export_parquet(tables: Mapping[str, pd.DataFrame], folder: str | os.PathLike,
+#: Rows a Parquet file is written from at a time (a row group each) when its table is read
+#: from the results store.
+PARQUET_ROWS = 100_000
+
+
+def export_parquet(tables: Mapping[str, pd.DataFrame] | StoreSource, folder: str | os.PathLike,
                    names: tuple[str, ...] = ("events", "states")) -> list[Path]:
-    """Parquet files of the named tables (the event and state tables by default)."""
+    """Parquet files of the named tables (the event and state tables by default).
+
+    From a :class:`~linesim.record.source.StoreSource` (a run's results store), each table
+    is read and written :data:`PARQUET_ROWS` rows at a time (one row group each), with the
+    column types the whole table has as read from the store (:func:`_store_dtypes`): the
+    file holds what one ``to_parquet`` of the whole table writes."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = []
     for name in names:
         target = folder / f"{name}.parquet"
         with atomic_open(target, "wb") as f:
-            tables[name].to_parquet(f, index=False)
+            dtypes = _store_dtypes(tables, name) if isinstance(tables, StoreSource) else None
+            if dtypes is None:
+                tables[name].to_parquet(f, index=False)
+            else:
+                _parquet_by_chunks(tables, name, dtypes, f)
         out.append(target)
     return out
+
+
+def _store_dtypes(source: StoreSource, table: str) -> dict[str, Any] | None:
+    """The dtype of each column of a store's table as pandas reads the whole table
+    (``from_records(..., coerce_float=True)``): a column of nothing but NULLs ``object``;
+    ``TEXT`` text; ``REAL`` float64; ``INTEGER`` int64, or float64 with a NULL or a fraction
+    in it.  None where that is not all (an empty table, a value of another storage class in
+    a column: the table is then read whole, as before)."""
+    con = source.con
+    if not source.has(table) or table in source.held:
+        return None
+    t = ident(table)
+    if con.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0] == 0:
+        return None
+    names = column_names(con, table)
+    declared = dict(RESULTS.table(table).columns)
+    out: dict[str, Any] = {}
+    for col in names:
+        c = ident(col)
+        sql = "INTEGER" if col == REPLICATION[0] else declared[col].split()[0].upper()
+        kinds = {k for (k,) in con.execute(f"SELECT DISTINCT typeof({c}) FROM {t}")}
+        values = kinds - {"null"}
+        if not values:
+            out[col] = object
+        elif sql == "TEXT" and values == {"text"}:
+            out[col] = TEXT_DTYPE
+        elif sql == "REAL" and values <= {"real", "integer"}:
+            out[col] = np.float64
+        elif sql == "INTEGER" and values <= {"real", "integer"}:
+            whole = values == {"integer"} and "null" not in kinds
+            if not whole and "real" in values:
+                return None  # (a fraction, or a whole REAL: not emulated here)
+            out[col] = np.int64 if whole else np.float64
+        else:
+            return None
+    return out
+
+
+def _parquet_by_chunks(source: StoreSource, table: str, dtypes: Mapping[str, Any],
+                       f: Any) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    writer = None
+    try:
+        for chunk in source.chunks(table, PARQUET_ROWS):
+            for col, dtype in dtypes.items():
+                if dtype is object:
+                    chunk[col] = pd.Series([None] * len(chunk), dtype=object)
+                elif chunk[col].dtype != dtype:
+                    chunk[col] = chunk[col].astype(dtype)
+            data = pa.Table.from_pandas(chunk, preserve_index=False,
+                                        schema=None if writer is None else writer.schema)
+            if writer is None:
+                writer = pq.ParquetWriter(f, data.schema)
+            writer.write_table(data)
+    finally:
+        if writer is not None:
+            writer.close()

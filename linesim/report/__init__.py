@@ -25,8 +25,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_report", "report_from_store", "start_pngs", "PngJob", "FIGURES",
-           "SECTIONS", "REPORT_TABLES"]
+__all__ = ["write_report", "report_from_store", "report_tables", "start_pngs", "PngJob",
+           "FIGURES", "SECTIONS", "REPORT_TABLES"]
 
 #: The sections of the HTML page, by the ids of their elements.
 SECTIONS = ("plant", "bottleneck", "utilisation", "throughput", "wip", "lead-time", "fates",
@@ -88,11 +88,43 @@ _EXPLAIN = {
 
 
 def _walk_intervals(tables: Mapping[str, Any]):
-    """The sole and shifting intervals of the station-level bottleneck walk."""
+    """The sole and shifting intervals of the station-level bottleneck walk (the tables'
+    ``walk`` where :func:`report_tables` read only a window of the states)."""
     from linesim.record.bottleneck import bottleneck_walk, station_periods
 
+    if "walk" in tables:
+        return tables["walk"]
     return bottleneck_walk(station_periods(tables["states"], tables.get("patches"),
                                            robots=tables.get("robots"))).intervals()
+
+
+def report_tables(source: Any, kpis: Mapping[str, Any]) -> dict[str, Any]:
+    """What the report draws, read from a run's tables (a
+    :class:`~linesim.record.source.TableSource`, such as a results store): the panels, the
+    sides and the buffer level (:data:`REPORT_ROWS`) whole; the states and patches whole,
+    or, of a run longer than :data:`linesim.report.data.DRAWN_HOURS`, those of the window
+    the Gantt chart and the animation draw, with the bottleneck walk over the whole run
+    (``walk``, computed a part at a time: :func:`linesim.record.bottleneck.run_parts`)."""
+    from linesim.record.bottleneck import (
+        bottleneck_walk,
+        merged_periods,
+        part_periods,
+        run_parts,
+    )
+    from linesim.report.data import drawn_window
+
+    out: dict[str, Any] = {name: source.table(name) for name in ("panels", "sides")
+                           if source.has(name)}
+    for name, (column, values) in REPORT_ROWS.items():
+        out[name] = source.rows(name, column, values)
+    window = drawn_window(kpis)
+    for name in ("states", "patches"):
+        out[name] = source.table(name) if window is None else source.between(name, *window)
+    if window is not None and "replication" not in out["panels"].columns:
+        # (a store of replications: replication 0's walk within the window, from its states)
+        out["walk"] = bottleneck_walk(merged_periods(
+            part_periods(p) for p in run_parts(source))).intervals()
+    return out
 
 
 def _report_kpis(kpis: Mapping[str, Any], meta: Mapping[str, Any]
@@ -306,7 +338,9 @@ def report_from_store(folder: str | Path) -> Path:
     is wrong, and nothing is written; the new report replaces the old one at once (through
     a staging folder, like a run's outputs).  The PNG worker starts before the store is
     read."""
+    from linesim.record.source import StoreSource
     from linesim.record.store import RESULTS_FILE, OutputStage, StoreError, read_store
+    from linesim.record.store_sqlite import RESULTS, connect
 
     folder = Path(folder)
     if not folder.is_dir():
@@ -315,7 +349,12 @@ def report_from_store(folder: str | Path) -> Path:
     with OutputStage(folder) as stage:
         job = PngJob(stage.path / "report")
         try:
-            tables, kpis, run = read_store(store, tables=REPORT_TABLES, rows=REPORT_ROWS)
+            _, kpis, run = read_store(store, tables=())  # (checks the store)
+            con = connect(store, RESULTS, "read")
+            try:
+                tables = report_tables(StoreSource(con), kpis)
+            finally:
+                con.close()
             job.send(_png_inputs(tables, kpis, run))
             page = write_report(stage.path, tables, kpis, run, pngs=job)
         except KeyError as exc:  # a store that lacks what every complete store has

@@ -248,9 +248,47 @@ def shares_with_tool(kpis: Mapping[str, Any]) -> dict[str, dict[str, float]]:
     return out
 
 
-def gantt_intervals(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
-    """The state intervals of the Gantt rows (one replication)."""
-    st = tables["states"]
+#: The longest run [h] whose state intervals and panel movements the Gantt chart and the
+#: animation draw whole; of a longer run they draw this many hours from the end of the
+#: warm-up, and say so (a week's 3 million state intervals would make a page of some
+#: 100 MB that a browser draws slowly if at all).  Every other chart covers the whole run.
+DRAWN_HOURS = 24.0
+
+
+def drawn_window(kpis: Mapping[str, Any]) -> tuple[float, float] | None:
+    """The time window [s] the Gantt chart and the animation draw (:data:`DRAWN_HOURS`), or
+    None for the whole run."""
+    w = kpis["window"]
+    end = float(w["end"])
+    if end <= DRAWN_HOURS * 3600.0:
+        return None
+    a = float(w["start"])
+    return a, min(end, a + DRAWN_HOURS * 3600.0)
+
+
+def window_note(kpis: Mapping[str, Any]) -> str:
+    """What a chart of :func:`drawn_window` says of its window ("" for the whole run)."""
+    window = drawn_window(kpis)
+    if window is None:
+        return ""
+    a, b = (x / 3600.0 for x in window)
+    return (f" — hours {a:g} to {b:g} of {float(kpis['window']['end']) / 3600.0:g} (at most "
+            f"{DRAWN_HOURS:g} h are drawn, from the end of the warm-up)")
+
+
+def in_window(df: pd.DataFrame, window: tuple[float, float] | None, start: str = "start",
+              end: str = "end") -> pd.DataFrame:
+    """The rows of ``df`` whose interval ``[start, end]`` overlaps ``window`` (all: None)."""
+    if window is None:
+        return df
+    return df[(df[end] > window[0]) & (df[start] < window[1])]
+
+
+def gantt_intervals(tables: Mapping[str, pd.DataFrame],
+                    window: tuple[float, float] | None = None) -> pd.DataFrame:
+    """The state intervals of the Gantt rows (one replication; those overlapping
+    ``window``)."""
+    st = in_window(tables["states"], window)
     rows = gantt_rows(st)
     g = st[st["component"].isin(rows)]
     return g[g["end"] > g["start"]]
@@ -288,15 +326,16 @@ def _visits(tables: Mapping[str, pd.DataFrame]) -> pd.DataFrame:
 
 
 def animation_data(tables: Mapping[str, pd.DataFrame], nodes: list[Node],
-                   end: float) -> dict[str, Any]:
-    """Compact arrays for the animation of the line: panel visits and station states."""
+                   end: float, window: tuple[float, float] | None = None) -> dict[str, Any]:
+    """Compact arrays for the animation of the line: panel visits and station states (those
+    overlapping ``window``; its start is ``begin``, its end ``end``)."""
     index = {n.id: i for i, n in enumerate(nodes)}
-    v = _visits(tables)
+    v = in_window(_visits(tables), window, "t_in", "t_out")
     v = v[v["node"].isin(index)]
     panels = sorted(v["panel"].astype(str).unique())
     # the stations' states; every robot as a station (its flow and its parts), as the
     # bottleneck method and the state-share chart see it
-    st = pd.concat([tables["states"], robots(tables)], ignore_index=True)
+    st = in_window(pd.concat([tables["states"], robots(tables)], ignore_index=True), window)
     # per distinct component (not per row): is it a station of the diagram, and which node
     comp_code, comps = pd.factorize(st["component"].astype(str))
     node_of = np.array([index[c] if c in index
@@ -308,7 +347,8 @@ def animation_data(tables: Mapping[str, pd.DataFrame], nodes: list[Node],
     state = station_rows["state_name"].astype(str)
     names = sorted(state.unique(), key=state_rank)
     return {
-        "end": float(end),
+        "end": float(end if window is None else window[1]),
+        **({} if window is None else {"begin": float(window[0])}),
         "panels": panels,
         "visit_panel": pd.Categorical(v["panel"].astype(str), categories=panels).codes
         .astype(np.int32),

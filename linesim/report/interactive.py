@@ -403,7 +403,7 @@ def fig_gantt(tables: Mapping[str, pd.DataFrame], kpis: Mapping[str, Any]
     Each trace carries its intervals compactly (``intervals``: start and end [h] as
     float32, the panel as an index into the page's list of panels); the page's script
     makes the segments (start, end, gap) and the hover text from them."""
-    g = D.gantt_intervals(tables)
+    g = D.gantt_intervals(tables, D.drawn_window(kpis))
     rows = D.gantt_rows(g) if len(g) else []
     pv = g["panel"]
     pv = pv.astype(str).where(pv.notna())
@@ -436,7 +436,7 @@ def fig_gantt(tables: Mapping[str, pd.DataFrame], kpis: Mapping[str, Any]
     n = kpis.get("replications")
     t0 = kpis["window"]["start"] / 3600.0
     lay = _layout("States of the scanner, fingerprinters, XY-Tables and turners over the whole "
-                  "run" + (f" (replication 0 of {n})" if n else "")
+                  "run" + (f" (replication 0 of {n})" if n else "") + D.window_note(kpis)
                   + " — drag to zoom, double-click to reset; hover for the panel",
                   xaxis=_axis("simulated time [h]"),
                   yaxis=_axis("", tickvals=list(range(len(rows))), ticktext=rows,
@@ -449,7 +449,7 @@ def fig_gantt(tables: Mapping[str, pd.DataFrame], kpis: Mapping[str, Any]
 def animation(tables: Mapping[str, pd.DataFrame], nodes: list[D.Node],
               edges: list[tuple[str, str]], kpis: Mapping[str, Any]) -> dict[str, Any]:
     """The figure and the data of the animation (driven by the page's script)."""
-    anim = D.animation_data(tables, nodes, kpis["window"]["end"])
+    anim = D.animation_data(tables, nodes, kpis["window"]["end"], D.drawn_window(kpis))
     ex, ey = [], []
     pos = {n.id: n for n in nodes}
     for a, c in edges:
@@ -473,7 +473,8 @@ def animation(tables: Mapping[str, pd.DataFrame], nodes: list[D.Node],
          for s, c in zip(anim["state_names"], anim["state_colors"], strict=True)],
         "layout": _layout(
             "The line, animated from the results store: panels (diamonds) and station "
-            "states (colours)" + (" — replication 0" if kpis.get("replications") else ""),
+            "states (colours)" + (" — replication 0" if kpis.get("replications") else "")
+            + D.window_note(kpis),
             xaxis={"visible": False, "range": [min(n.x for n in nodes) - 0.6,
                                                max(n.x for n in nodes) + 0.6]},
             yaxis={"visible": False, "range": [min(n.y for n in nodes) - 0.8,
@@ -481,7 +482,8 @@ def animation(tables: Mapping[str, pd.DataFrame], nodes: list[D.Node],
             height=max(320, 120 * (max(n.y for n in nodes) - min(n.y for n in nodes) + 1.6)),
             margin={"l": 10, "r": 10, "t": _TOP_MARGIN, "b": 10}, hovermode="closest")}
     payload = {
-        "end": anim["end"], "panels": anim["panels"],
+        "end": anim["end"], **({"begin": anim["begin"]} if "begin" in anim else {}),
+        "panels": anim["panels"],
         "nodes": [[n.x, n.y] for n in nodes],
         "vp": int_typed(anim["visit_panel"]), "vn": int_typed(anim["visit_node"]),
         "vi": Typed(anim["visit_in"], "f4"), "vo": Typed(anim["visit_out"], "f4"),

@@ -58,8 +58,10 @@
     const el = document.getElementById("chart-animation");
     const slider = document.getElementById("anim-time"), label = document.getElementById("anim-label");
     const speedSel = document.getElementById("anim-speed"), btn = document.getElementById("anim-play");
+    const begin = A.data.begin || 0;  // a long run's animation draws a window of it
+    slider.min = begin;
     slider.max = A.data.end;
-    let t = 0, playing = false, last = null;
+    let t = begin, playing = false, last = null;
     function stateAt(k, time) {
       const list = byNode[k];
       let lo = 0, hi = list.length - 1, found = -1;
@@ -117,12 +119,12 @@
     }
     btn.addEventListener("click", function () {
       playing = !playing; btn.textContent = playing ? "pause" : "play"; last = null;
-      if (t >= A.data.end) t = 0;
+      if (t >= A.data.end) t = begin;
       if (playing) requestAnimationFrame(tick);
     });
     slider.addEventListener("input", function () { t = parseFloat(slider.value); frame(t); });
     Plotly.newPlot(el, A.figure.data, A.figure.layout, config).then(function () {
-      t = Math.min(A.data.end, LINESIM.start); slider.value = t; frame(t);
+      t = Math.max(begin, Math.min(A.data.end, LINESIM.start)); slider.value = t; frame(t);
       window.linesimDrawn["animation"] = true;
     });
   }
