@@ -128,3 +128,161 @@ def read_back(w, name):
     from linesim.record.store import _select, _time_sorted
 
     return _time_sorted(_select(w._con, name))
+
+
+# -- the KPIs, the Parquet files and the report from the store, a part at a time -----------
+def _plant_tables(seed: int, hours: float = 2.0) -> dict[str, pd.DataFrame]:
+    """Synthetic tables of two robots (flow, XY-Tables, tool), a scanner, a fingerprinter
+    and a turner: state sequences with ties across components and zero-length states."""
+    from linesim.record.bottleneck import ACTIVE_STATES
+
+    rng = np.random.default_rng(seed)
+    end = hours * 3600.0
+    names = {"flow": ["working", "starved", "blocked", "down", "break"],
+             "table1": [*ACTIVE_STATES["table1"], "idle"],
+             "table2": [*ACTIVE_STATES["table2"], "idle"],
+             "scanner": ["scanning", "starved", "down"],
+             "fingerprinter": ["identifying", "transfer", "idle", "blocked"],
+             "turner1": ["turning", "starved", "blocked"]}
+    comps = ["scanner", "line1.fingerprinter", "line1.turner1"] + [
+        f"line1.robot{r}.{k}" for r in (1, 2) for k in ("flow", "table1", "table2")]
+    states = []
+    for c in comps:
+        kind = c.rsplit(".", 1)[-1]
+        t, k = 0.0, 0
+        while t < end:
+            d = float(rng.integers(0, 40)) / 4.0  # quarter seconds: ties, some zero-length
+            states.append((c, k % 7, str(rng.choice(sorted(names[kind]))),
+                           None if k % 3 else f"P{k:05d}", t, min(t + d, end)))
+            t, k = t + d, k + 1
+    patches = []
+    for r in (1, 2):
+        t = 0.0
+        while t < end - 10:
+            t += float(rng.integers(1, 60)) / 2.0
+            patches.append((f"line1.robot{r}", f"P{int(t):05d}", "top", 0, 0.1, 0.2, "table1",
+                            t, t + 2.5))
+            t += 2.5
+    signals = [(float(t), s, float(rng.integers(0, 8))) for t in range(0, int(end), 7)
+               for s in ("buffer.level", "scanner.id")]
+    events = [(float(t), "line1.robot1", "deadline_miss" if t % 5 else "fault", None, "")
+              for t in range(0, int(end), 300)]
+    scanned = np.arange(0.0, end, 60.0)
+    n = scanned.size
+    panels = pd.DataFrame({
+        "panel": [f"P{k:05d}" for k in range(n)], "length": 2.5, "width": 1.0,
+        "thickness": 0.02, "mass": 20.0, "area": 2.5, "defects_top": 3, "defects_bottom": 2,
+        "patches_top": 1, "patches_bottom": 1, "scanned": scanned,
+        "finished": np.where(np.arange(n) % 4 == 3, np.nan, scanned + 900.0),
+        "fate": np.where(np.arange(n) % 4 == 3, "in_process", "outbound"), "reason": None,
+        "line": "line1"})
+    order = rng.permutation(len(states))  # recorded out of time order, as a log may
+    return {"states": [states[i] for i in order], "patches": patches, "signals": signals,
+            "events": events, "panels": panels}
+
+
+def _store_of(tmp_path, raw, chunk: int = 97):
+    w = ResultsWriter(tmp_path / "results.sqlite")
+    for name in ("states", "patches", "signals", "events"):
+        rows = raw[name]
+        for i in range(0, len(rows), chunk):
+            w.append(name, rows[i:i + chunk])
+    return w
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_kpis_part_by_part_from_the_store_equal_those_of_the_whole_tables(tmp_path, seed):
+    """The reference: the functions over whole tables (state shares, robot states, station
+    periods, the walk), on the tables as the store gives them back."""
+    from linesim.record import compute_kpis, state_shares
+    from linesim.record.bottleneck import (
+        bottleneck_shares,
+        bottleneck_walk,
+        robot_states,
+        station_names,
+        station_periods,
+    )
+
+    raw = _plant_tables(seed)
+    w = _store_of(tmp_path, raw)
+    held = {"panels": raw["panels"]}
+    whole = {n: w.frame(n) for n in ("states", "patches", "signals", "events")} | held
+    t0, t1 = 900.0, 7200.0
+    from_store = compute_kpis(w.source(held), end=t1, warmup=t0)
+    from_frames = compute_kpis(whole, end=t1, warmup=t0)
+    assert json_of(from_store) == json_of(from_frames)
+    st, pa = whole["states"], whole["patches"]
+    want = state_shares(st, t0, t1) | state_shares(robot_states(st, pa), t0, t1)
+    assert from_store["state_shares"] == dict(sorted(want.items()))
+    # (the order the store keeps: the states' components in name order, then the robots)
+    order = [*state_shares(st, t0, t1), *state_shares(robot_states(st, pa), t0, t1)]
+    assert list(from_store["blocking"]) == [c for c in order if c in from_store["blocking"]]
+    walk = bottleneck_walk(station_periods(st, pa))
+    shares = bottleneck_shares(walk, t0, t1, station_names(st))
+    assert from_store["bottleneck"]["stations"] == shares
+    assert from_store["throughput"]["patches"] == int(((pa["end"] >= t0)
+                                                       & (pa["end"] <= t1)).sum())
+    assert from_store["deadline_misses"] == sum(e[2] == "deadline_miss" for e in raw["events"])
+    w.abort()
+
+
+def json_of(kpis):
+    import json
+
+    return json.dumps(kpis)  # key order too (the store keeps each KPI as this text)
+
+
+def test_parquet_by_row_groups_equals_one_write_of_the_whole_table(tmp_path, monkeypatch):
+    """Chunks whose columns alone would read as other types (all NULL, whole numbers
+    only) are written with the whole table's types."""
+    from linesim.record import store as store_module
+    from linesim.record.store import export_parquet
+
+    raw = _plant_tables(3, hours=0.5)
+    states = sorted(raw["states"], key=lambda r: r[4])
+    states = [(c, s, n, None, a, b) for c, s, n, _, a, b in states[:40]] + [
+        (c, None if k == 20 else s, n, p, a, b) for k, (c, s, n, p, a, b)
+        in enumerate(states[40:])]  # the panel NULL in the first chunks, a NULL state late
+    raw["states"] = states
+    w = _store_of(tmp_path, raw)
+    monkeypatch.setattr(store_module, "PARQUET_ROWS", 16)
+    got = export_parquet(w.source(), tmp_path / "by_chunks")
+    whole = {n: w.frame(n) for n in ("states", "events")}
+    assert whole["states"]["state"].dtype == np.float64  # (the late NULL)
+    want = export_parquet(whole, tmp_path / "whole")
+    for a, b in zip(got, want, strict=True):
+        pd.testing.assert_frame_equal(pd.read_parquet(a), pd.read_parquet(b), check_exact=True)
+        assert pd.read_parquet(a).equals(whole[a.stem])
+    import pyarrow.parquet as pq
+
+    assert pq.ParquetFile(got[1]).num_row_groups > 1  # (states)
+    w.abort()
+
+
+def test_a_long_run_s_report_reads_and_draws_a_window_and_says_so(tmp_path):
+    from linesim.record.bottleneck import bottleneck_walk, station_periods
+    from linesim.report import data as D
+    from linesim.report import interactive as H
+    from linesim.report import report_tables
+
+    assert D.drawn_window({"window": {"start": 3600.0, "end": 8 * 3600.0}}) is None
+    raw = _plant_tables(4, hours=30.0)
+    w = _store_of(tmp_path, raw, chunk=5000)
+    kpis = {"window": {"start": 3600.0, "end": 30 * 3600.0}, "throughput":
+            {"panels_per_hour": 1.0}}
+    a, b = D.drawn_window(kpis)
+    assert (a, b) == (3600.0, 25 * 3600.0)
+    got = report_tables(w.source({"panels": raw["panels"]}), kpis)
+    st = w.frame("states")
+    inside = (st["end"] > a) & (st["start"] < b)
+    assert 0 < len(got["states"]) == int(inside.sum()) < len(st)
+    pd.testing.assert_frame_equal(got["states"], st[inside].reset_index(drop=True))
+    # the bottleneck timeline: the walk over the whole run, not over the window
+    want = bottleneck_walk(station_periods(st, w.frame("patches"))).intervals()
+    pd.testing.assert_frame_equal(got["walk"], want)
+    fig, _ = H.fig_gantt(got, kpis)
+    assert "hours 1 to 25 of 30" in fig["layout"]["title"]["text"]
+    ends = np.concatenate([tr["intervals"]["end"].a for tr in fig["data"]])
+    starts = np.concatenate([tr["intervals"]["start"].a for tr in fig["data"]])
+    assert ends.min() > a / 3600.0 - 1e-6 and starts.max() < b / 3600.0
+    w.abort()
