@@ -19,6 +19,7 @@ import ast
 import functools
 import hashlib
 import importlib
+import importlib.metadata
 import sys
 from collections.abc import Iterable
 from pathlib import Path
@@ -110,6 +111,15 @@ def import_closure(roots: Iterable[str], exclude: Iterable[str] = ()
 def _version(top: str) -> str:
     if top in sys.stdlib_module_names or top == "__future__":
         return "stdlib"
+    if top not in sys.modules and top != "shapely":
+        # the installed distribution's version without importing the package (a run whose
+        # programs all come from the cache would import numba and SciPy, 60 MB and 0.3 s,
+        # for their version alone); a package whose distribution has another name is
+        # imported for its ``__version__``
+        try:
+            return importlib.metadata.version(top)
+        except importlib.metadata.PackageNotFoundError:
+            pass
     try:
         mod = importlib.import_module(top)
     except ImportError:

@@ -423,6 +423,21 @@ def test_key_follows_library_versions(monkeypatch):
     cd.code_digest.cache_clear()
 
 
+def test_versions_of_packages_not_imported_are_those_they_report_imported():
+    """The digest names a package that is not imported yet by its distribution's version
+    (a warm run imports neither numba nor SciPy): the version it reports imported."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from linesim._code_digest import _version; "
+            "got = {t: _version(t) for t in ('numba', 'scipy', 'numpy', 'pydantic')}; "
+            "assert 'numba' not in sys.modules and 'scipy' not in sys.modules, 'imported'; "
+            "import importlib; "
+            "assert got == {t: importlib.import_module(t).__version__ for t in got}, got")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-1500:]
+
+
 @pytest.mark.slow
 def test_code_change_recomputes_programs(tmp_path, monkeypatch):
     import linesim.plant.programs as programs
