@@ -325,7 +325,6 @@ def kcentre_descent(points: np.ndarray, c: np.ndarray, iterations: int
     centre to the centre of the minimum enclosing circle of its points; returns (centres,
     largest cluster radius)."""
     c = np.asarray(c, dtype=float).copy()
-    k = len(c)
     px = np.ascontiguousarray(points[:, 0])
     py = np.ascontiguousarray(points[:, 1])
     prev = None
@@ -336,13 +335,7 @@ def kcentre_descent(points: np.ndarray, c: np.ndarray, iterations: int
         if prev is not None and np.array_equal(a, prev):
             break
         prev = a
-        o = np.argsort(a, kind="stable")
-        starts = np.searchsorted(a[o], np.arange(k + 1)).astype(np.int64)
-        out = np.empty((k, 2))
-        _k.min_enclosing_circles(px[o], py[o], starts, out)
-        empty = np.isnan(out[:, 0])
-        out[empty] = c[empty]
-        c = out
+        c = _cluster_centres(px, py, a, c)
     d = np.sqrt(((points[:, None, :] - c[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
     rho = float(d.max()) if len(d) else 0.0
     return c, rho
@@ -360,7 +353,6 @@ def separated_descent(points: np.ndarray, c: np.ndarray, iterations: int, dmin: 
     radius, not the unconstrained one, says whether a start is worth the exact polish.
     """
     c = push(np.asarray(c, dtype=float), dmin)
-    k = len(c)
     px = np.ascontiguousarray(points[:, 0])
     py = np.ascontiguousarray(points[:, 1])
     best_c, best_rho = c, math.inf
@@ -374,14 +366,22 @@ def separated_descent(points: np.ndarray, c: np.ndarray, iterations: int, dmin: 
         if prev is not None and np.array_equal(a, prev):
             break
         prev = a
-        o = np.argsort(a, kind="stable")
-        starts = np.searchsorted(a[o], np.arange(k + 1)).astype(np.int64)
-        out = np.empty((k, 2))
-        _k.min_enclosing_circles(px[o], py[o], starts, out)
-        empty = np.isnan(out[:, 0])
-        out[empty] = c[empty]
-        c = push(out, dmin)
+        c = push(_cluster_centres(px, py, a, c), dmin)
     return best_c, best_rho
+
+
+def _cluster_centres(px: np.ndarray, py: np.ndarray, a: np.ndarray, c: np.ndarray
+                     ) -> np.ndarray:
+    """The step of the minimax Lloyd iteration: the centre of the minimum enclosing circle
+    of the points ``a`` assigns to each centre of ``c`` (a centre without points stays)."""
+    k = len(c)
+    o = np.argsort(a, kind="stable")
+    starts = np.searchsorted(a[o], np.arange(k + 1)).astype(np.int64)
+    out = np.empty((k, 2))
+    _k.min_enclosing_circles(px[o], py[o], starts, out)
+    empty = np.isnan(out[:, 0])
+    out[empty] = c[empty]
+    return out
 
 
 def _separated(c: np.ndarray, dmin: float) -> bool:
