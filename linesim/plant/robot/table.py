@@ -109,6 +109,7 @@ class Table:
         while True:
             if job.diverted is not None:
                 panel.skip_to(until)
+                self.progressed()
             self.enter(position)
             i = panel.next_step
             step = steps[i]

@@ -120,5 +120,6 @@ class XYTable1(Table):
 
         if not clear():
             t0 = r.env.now
-            yield from r.downstream.until(clear)
+            # (a settled waiter: XY-Table 2 reports its panel's progress as settled changes)
+            yield from r.downstream.until(clear, settled=True)
             r.log.event(r.env.now, r.name, "interlock", panel.id, FeedInHeld(r.env.now - t0))

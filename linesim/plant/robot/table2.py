@@ -77,12 +77,18 @@ class XYTable2(Table):
         self._mailbox.put(h)
         return h
 
+    # XY-Table 2's changes of its panel (which, where, its next step) are reported as
+    # settled changes of ``robot.downstream`` (linesim.plant.signal): only this process makes
+    # them, each is followed by a report before the process schedules an event or waits, and
+    # nothing waits on the signal at the instant of a report but XY-Table 1 (on its feed-in
+    # hold, a settled waiter) before this process goes on later.  The move-out's conveyor
+    # move is reported by the next report (the empty table's) as it always was.
     def assign(self, panel: PanelOnLine | None) -> None:
         super().assign(panel)
-        self.robot.downstream.fire()  # the panel ahead of XY-Table 1 changed
+        self.robot.downstream.fire(settled=True)  # the panel ahead of XY-Table 1 changed
 
     def progressed(self) -> None:
-        self.robot.downstream.fire()  # the panel ahead of XY-Table 1 moved on
+        self.robot.downstream.fire(settled=True)  # the panel ahead of XY-Table 1 moved on
 
     def run(self) -> Generator[simpy.Event, Any, None]:
         r, cfg, env = self.robot, self.robot.cfg, self.robot.env
@@ -102,8 +108,8 @@ class XYTable2(Table):
                 raise ValueError(f"panel {panel.id}: Handover Position 1 x = {panel.x:.3f} m does "
                                  f"not reach LB21 ({cfg.x_lb21} m); XY-Table 2 cannot clamp")
             yield from self.set_clamped(True)
-            self.assign(panel)
             panel.next_step += 1  # HO1 marked
+            self.assign(panel)
             handover.clamped.succeed()
             # -- Coupled Position / Coupled Patch States until Handover Position 2
             yield from self.position_and_patch(
@@ -123,6 +129,7 @@ class XYTable2(Table):
                                  f"m its rear end is {panel.rear:.3f} m, before LB21 "
                                  f"({cfg.x_lb21} m): it cannot be moved out")
             panel.next_step += 1
+            self.progressed()
             place = yield from cnv2.request()  # Conveyor 2 holds the previous panel: blocked
             # -- Move-Out State: return data, lower, belts and Conveyor 2 move the panel out
             yield from r.avail.begin()
