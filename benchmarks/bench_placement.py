@@ -343,9 +343,10 @@ def exact_section(n_panels: int) -> None:
                     if shapely.minimum_bounding_radius(d.polygon) <= R and h.feasible:
                         continue  # one patch: every method the same
                     e, t = timed(place_patches, d.polygon, p.outline, method="exact", **over)
-                    rows.append((h.count, h.feasible, e.count, e.feasible, t, e.optimal))
+                    _, tr = timed(place_patches, d.polygon, p.outline, method="reduce", **over)
+                    rows.append((h.count, h.feasible, e.count, e.feasible, t, e.optimal, tr))
         a = np.array(rows, dtype=float)
-        hc, hf, ec, ef, et, eo = (a[:, i] for i in range(6))
+        hc, hf, ec, ef, et, eo, rt = (a[:, i] for i in range(7))
         both = (hf > 0) & (ef > 0)
         print(f"\n== exact vs hex, {label}: {len(a)} multi-patch (or hex-rejected) defects "
               f"of {n_panels} panels")
@@ -354,7 +355,9 @@ def exact_section(n_panels: int) -> None:
               f"{int((both & (ec > hc)).sum())}; rejected: hex {int((hf == 0).sum())}, exact "
               f"{int((ef == 0).sum())}; proved optimal {int(eo.sum())}")
         print(f"time per defect: median {np.median(et) * 1e3:.1f} ms, p90 "
-              f"{pct(et, 90) * 1e3:.1f} ms, max {et.max() * 1e3:.0f} ms (target median <= 20 ms)")
+              f"{pct(et, 90) * 1e3:.1f} ms, max {et.max() * 1e3:.0f} ms (target median <= 20 ms);"
+              f" reduce on the same defects in the same run: median {np.median(rt) * 1e3:.1f} ms,"
+              f" total exact / reduce {et.sum() / rt.sum():.1f}")
 
 
 def _reason_kind(reason: str) -> str:
