@@ -438,6 +438,24 @@ def test_versions_of_packages_not_imported_are_those_they_report_imported():
     assert done.returncode == 0, done.stderr[-1500:]
 
 
+def test_a_run_with_cached_programs_needs_no_compiled_stack():
+    """What a warm kinematic run imports (the plant, the stores, the KPIs, the report, the
+    program cache's key) holds neither numba nor SciPy nor the placement: they are imported
+    with the first program computed."""
+    import subprocess
+    import sys
+
+    code = ("import sys, linesim.api, linesim.cli, linesim.plant.plant, linesim.report, "
+            "linesim.record.kpi, linesim.report.data, linesim.report.interactive; "
+            "from linesim.plant.programs import stack_digest; stack_digest(); "
+            "from linesim.optimize import Program; "
+            "bad = [m for m in ('numba', 'scipy', 'linesim.optimize.placement', "
+            "'linesim.optimize.paths', 'linesim.motion', 'linesim.control') "
+            "if m in sys.modules]; assert not bad, bad")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-1500:]
+
+
 @pytest.mark.slow
 def test_code_change_recomputes_programs(tmp_path, monkeypatch):
     import linesim.plant.programs as programs
