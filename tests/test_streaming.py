@@ -281,7 +281,7 @@ def test_a_long_run_s_report_reads_and_draws_a_window_and_says_so(tmp_path):
     want = bottleneck_walk(station_periods(st, w.frame("patches"))).intervals()
     pd.testing.assert_frame_equal(got["walk"], want)
     fig, _ = H.fig_gantt(got, kpis)
-    assert "hours 1 to 25 of 30" in fig["layout"]["title"]["text"]
+    assert "over hours 1 to 25 of 30" in fig["layout"]["title"]["text"]
     ends = np.concatenate([tr["intervals"]["end"].a for tr in fig["data"]])
     starts = np.concatenate([tr["intervals"]["start"].a for tr in fig["data"]])
     assert ends.min() > a / 3600.0 - 1e-6 and starts.max() < b / 3600.0

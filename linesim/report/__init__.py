@@ -80,7 +80,8 @@ _EXPLAIN = {
     "fates": "Where the scanned panels went over the whole run: through which line to "
              "outbound, rejected or diverted to rework (by reason), or still in process.",
     "gantt": "Every state interval of the scanner, fingerprinters, XY-Tables and turners "
-             "over the whole run.",
+             "over the whole run (of a run longer than 24 h, the 24 h after the warm-up: the "
+             "chart's title says which hours).",
     "animation": "Panels moving from the scanner through the buffer and the lines' stations, "
                  "stations coloured by their state, replayed from the results store.",
     "kpis": "Every key figure with its unit and its time window.",

@@ -271,8 +271,16 @@ def window_note(kpis: Mapping[str, Any]) -> str:
     window = drawn_window(kpis)
     if window is None:
         return ""
+    return f" — {drawn_span(kpis)}"
+
+
+def drawn_span(kpis: Mapping[str, Any]) -> str:
+    """The time a chart of :func:`drawn_window` covers, in words."""
+    window = drawn_window(kpis)
+    if window is None:
+        return "the whole run"
     a, b = (x / 3600.0 for x in window)
-    return (f" — hours {a:g} to {b:g} of {float(kpis['window']['end']) / 3600.0:g} (at most "
+    return (f"hours {a:g} to {b:g} of {float(kpis['window']['end']) / 3600.0:g} (at most "
             f"{DRAWN_HOURS:g} h are drawn, from the end of the warm-up)")
 
 

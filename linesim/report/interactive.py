@@ -435,8 +435,8 @@ def fig_gantt(tables: Mapping[str, pd.DataFrame], kpis: Mapping[str, Any]
         seen.add(name)
     n = kpis.get("replications")
     t0 = kpis["window"]["start"] / 3600.0
-    lay = _layout("States of the scanner, fingerprinters, XY-Tables and turners over the whole "
-                  "run" + (f" (replication 0 of {n})" if n else "") + D.window_note(kpis)
+    lay = _layout("States of the scanner, fingerprinters, XY-Tables and turners over "
+                  + D.drawn_span(kpis) + (f" (replication 0 of {n})" if n else "")
                   + " — drag to zoom, double-click to reset; hover for the panel",
                   xaxis=_axis("simulated time [h]"),
                   yaxis=_axis("", tickvals=list(range(len(rows))), ticktext=rows,
