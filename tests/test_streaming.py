@@ -259,6 +259,7 @@ def test_parquet_by_row_groups_equals_one_write_of_the_whole_table(tmp_path, mon
     w.abort()
 
 
+@pytest.mark.slow  # a 30 h plant run and its report: an integration run
 def test_a_long_run_s_report_reads_and_draws_a_window_and_says_so(tmp_path):
     from linesim.record.bottleneck import bottleneck_walk, station_periods
     from linesim.report import data as D
