@@ -11,7 +11,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from robot_helpers import kinematic_positioner, noisy_positioner, sample_times
 
-from linesim.config import ConfigError, RobotConfig, RobotScenario, load_model, parse_model
+from linesim.config import (
+    ConfigError,
+    ControlParams,
+    RobotConfig,
+    RobotScenario,
+    load_model,
+    parse_model,
+)
 from linesim.plant import (
     DeadlockError,
     RobotJob,
@@ -288,8 +295,15 @@ def test_invariants_with_the_control_sub_simulation(fidelity, examples):
         run = simulate_robot(jobs, cfg=cfg, seed=seed, fidelity=fidelity)
         check_invariants(jobs, run, cfg)
         pos = run.frames()["positioning"]
-        # the sub-simulation confirms every action within 1 mm (4.2.2)
-        assert (pos["error_x"].abs() <= 1e-3).all() and (pos["error_y"].abs() <= 1e-3).all()
+        # the sub-simulation confirms every action on the panel within 1 mm (4.2.2); the
+        # move-out, which takes the panel out of both cameras' views towards Conveyor 2, is
+        # confirmed by the encoders alone, so the belt's slip (at most max_slip, 5.3) stays
+        # uncorrected there
+        out = (pos["kind"] == "move_out").to_numpy()
+        err = np.maximum(pos["error_x"].abs(), pos["error_y"].abs()).to_numpy()
+        ctl = ControlParams()
+        assert (err[~out] <= 1e-3).all(), pos[~out & (err > 1e-3)]
+        assert (err[out] <= ctl.action.tolerance + ctl.slip.max_slip).all(), pos[out]
         if fidelity == "dynamic":
             assert (pos["updates"] >= 0).all()
 
