@@ -423,37 +423,38 @@ def test_key_follows_library_versions(monkeypatch):
     cd.code_digest.cache_clear()
 
 
-def test_versions_of_packages_not_imported_are_those_they_report_imported():
-    """The digest names a package that is not imported yet by its distribution's version
-    (a warm run imports neither numba nor SciPy): the version it reports imported."""
+def _passes_in_a_fresh_interpreter(code: str) -> None:
+    """Run ``code`` with ``python -c`` (nothing imported before it) and require success."""
     import subprocess
     import sys
 
-    code = ("import sys; from linesim._code_digest import _version; "
-            "got = {t: _version(t) for t in ('numba', 'scipy', 'numpy', 'pydantic')}; "
-            "assert 'numba' not in sys.modules and 'scipy' not in sys.modules, 'imported'; "
-            "import importlib; "
-            "assert got == {t: importlib.import_module(t).__version__ for t in got}, got")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-1500:]
+
+
+def test_versions_of_packages_not_imported_are_those_they_report_imported():
+    """The digest names a package that is not imported yet by its distribution's version
+    (a warm run imports neither numba nor SciPy): the version it reports imported."""
+    _passes_in_a_fresh_interpreter(
+        "import sys; from linesim._code_digest import _version; "
+        "got = {t: _version(t) for t in ('numba', 'scipy', 'numpy', 'pydantic')}; "
+        "assert 'numba' not in sys.modules and 'scipy' not in sys.modules, 'imported'; "
+        "import importlib; "
+        "assert got == {t: importlib.import_module(t).__version__ for t in got}, got")
 
 
 def test_a_run_with_cached_programs_needs_no_compiled_stack():
     """What a warm kinematic run imports (the plant, the stores, the KPIs, the report, the
     program cache's key) holds neither numba nor SciPy nor the placement: they are imported
     with the first program computed."""
-    import subprocess
-    import sys
-
-    code = ("import sys, linesim.api, linesim.cli, linesim.plant.plant, linesim.report, "
-            "linesim.record.kpi, linesim.report.data, linesim.report.interactive; "
-            "from linesim.plant.programs import stack_digest; stack_digest(); "
-            "from linesim.optimize import Program; "
-            "bad = [m for m in ('numba', 'scipy', 'linesim.optimize.placement', "
-            "'linesim.optimize.paths', 'linesim.motion', 'linesim.control') "
-            "if m in sys.modules]; assert not bad, bad")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr[-1500:]
+    _passes_in_a_fresh_interpreter(
+        "import sys, linesim.api, linesim.cli, linesim.plant.plant, linesim.report, "
+        "linesim.record.kpi, linesim.report.data, linesim.report.interactive; "
+        "from linesim.plant.programs import stack_digest; stack_digest(); "
+        "from linesim.optimize import Program; "
+        "bad = [m for m in ('numba', 'scipy', 'linesim.optimize.placement', "
+        "'linesim.optimize.paths', 'linesim.motion', 'linesim.control') "
+        "if m in sys.modules]; assert not bad, bad")
 
 
 @pytest.mark.slow
