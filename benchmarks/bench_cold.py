@@ -46,6 +46,8 @@ def main() -> None:
                     help="generate the panel stock first, so that only the programs are cold")
     args = ap.parse_args()
 
+    import linesim.optimize.placement as PL
+    import linesim.optimize.sanity as SA
     import linesim.plant.programs as PP
     from linesim import api
     from linesim.optimize import program as PG
@@ -67,12 +69,12 @@ def main() -> None:
                 add(key, _cpu() - c0)
         return wrapper
 
-    # the worker's parts (the wrappers are module attributes the workers inherit at fork)
+    # the worker's parts (the wrappers are module attributes the workers inherit at fork;
+    # compute_program imports the stack's functions from their modules when called)
     PP.materialise = timed("panel", PP.materialise)
-    PP.place_patches = timed("placement", PP.place_patches)
-    PP.sanity_check = timed("sanity", PP.sanity_check)
-    build = PP.build_program
-    PP.build_program = timed("build", build)
+    PL.place_patches = timed("placement", PL.place_patches)
+    SA.sanity_check = timed("sanity", SA.sanity_check)
+    PG.build_program = timed("build", PG.build_program)
     to_json = PG.Program.to_json
     from_json = PG.Program.from_json.__func__
     PG.Program.to_json = timed("json", to_json)
@@ -94,7 +96,7 @@ def main() -> None:
     compute_many.__module__, compute_many.__qualname__ = PP.__name__, "_compute_many"
     PP._compute_many = compute_many
     # the simulating process's parts
-    PP.warm_up = timed("warm_up", PP.warm_up)
+    PG.warm_up = timed("warm_up", PG.warm_up)
     PP.ProgramProvider._schedule = timed("schedule", PP.ProgramProvider._schedule)
     get = PP.ProgramProvider.get
 

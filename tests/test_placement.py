@@ -457,3 +457,110 @@ def test_min_enclosing_circles_equal_the_shapely_reference(seed, sizes, shape):
         assert np.hypot(*(got - want)) <= 1e-12
         r_geos = shapely.minimum_bounding_radius(mp)
         assert np.hypot(*(c - got).T).max() <= r_geos * (1 + 1e-9) + 1e-15
+
+
+def _numpy_descent(centers, points, dmin, radius, iterations, covers):
+    """The refinement's k-centre descent as NumPy code (the form the compiled
+    ``refine_assign`` replaced), the reference it must equal bit for bit: the centres at each
+    coverage check and at the end, or None when a centre loses its points."""
+    from linesim.optimize import _placement_kernels as kern
+    from linesim.optimize.placement import _push_apart
+
+    c = _push_apart(centers, dmin)
+    k = len(c)
+    prev_a = None
+    one = np.empty((k, 2))
+    checks = []
+    for _ in range(iterations):
+        d = np.hypot(*(points[:, None, :] - c[None, :, :]).transpose(2, 0, 1))
+        a = d.argmin(axis=1)
+        worst = d[np.arange(len(points)), a].max()
+        if worst <= radius:
+            checks.append(c.copy())
+            if covers(c):
+                return checks, c
+        if np.bincount(a, minlength=k).min() == 0:
+            return checks, None
+        if prev_a is None:
+            todo = np.arange(k)
+            sel = np.ones(len(a), dtype=bool)
+        else:
+            moved = a != prev_a
+            changed = np.zeros(k, dtype=bool)
+            changed[a[moved]] = True
+            changed[prev_a[moved]] = True
+            todo = np.flatnonzero(changed)
+            sel = changed[a]
+        if len(todo):
+            lab = np.searchsorted(todo, a[sel])
+            o = np.argsort(lab, kind="stable")
+            pts = points[sel][o]
+            starts = np.searchsorted(lab[o], np.arange(len(todo) + 1))
+            centres = np.empty((len(todo), 2))
+            kern.min_enclosing_circles(np.ascontiguousarray(pts[:, 0]),
+                                       np.ascontiguousarray(pts[:, 1]), starts, centres)
+            one[todo] = centres
+        prev_a = a
+        new = _push_apart(one, dmin)
+        if np.abs(new - c).max() < 1e-6:
+            break
+        c = new
+    return checks, c
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), size=st.floats(1.2, 3.5), n=st.integers(5, 120),
+       k=st.integers(2, 9), dmin_factor=st.sampled_from([0.0, 1.0, 1.5, S3]),
+       fail_checks=st.integers(0, 3))
+def test_compiled_descent_equals_the_numpy_descent(seed, size, n, k, dmin_factor, fail_checks):
+    """``refine_assign`` (with the caller's loop of ``placement._refine``) gives the same
+    centres, bit for bit, at every coverage check and at the end as the NumPy descent, and
+    loses a centre exactly when it does; coverage answers are scripted (the first
+    ``fail_checks`` say no), so the resumption after a failed check is exercised too."""
+    from linesim.optimize import _placement_kernels as kern
+    from linesim.optimize.placement import _sample_points
+
+    rng = np.random.default_rng(seed)
+    d = defect(rng, size, n)
+    points = _sample_points(d, 0.001)
+    x0, y0, x1, y1 = d.bounds
+    centers = np.c_[rng.uniform(x0, x1, k), rng.uniform(y0, y1, k)]
+    dmin = dmin_factor * R
+
+    def script():
+        answers = iter([False] * fail_checks + [True] * 1000)
+        return lambda c: next(answers)
+
+    want_checks, want = _numpy_descent(centers, points, dmin, R, 15, script())
+    from linesim.optimize.placement import _push_apart
+
+    covers = script()
+    c = _push_apart(centers, dmin)
+    one = np.empty_like(c)
+    prev_a = np.empty(len(points), dtype=np.int64)
+    state = np.zeros(2, dtype=np.int64)
+    got_checks = []
+    got = c
+    it = 0
+    while it < 15:
+        status = kern.refine_assign(points[:, 0].copy(), points[:, 1].copy(), c, one, prev_a,
+                                    state, R)
+        if status == kern.REFINE_CHECK:
+            got_checks.append(c.copy())
+            if covers(c):
+                break
+            continue
+        if status == kern.REFINE_LOST:
+            got = None
+            break
+        it += 1
+        new = _push_apart(one, dmin)
+        if np.abs(new - c).max() < 1e-6:
+            break
+        c = got = new
+    assert len(got_checks) == len(want_checks)
+    for g, w in zip(got_checks, want_checks, strict=True):
+        assert g.tobytes() == w.tobytes()
+    assert (got is None) == (want is None)
+    if want is not None:
+        assert got.tobytes() == want.tobytes()

@@ -39,10 +39,28 @@ _SQRT3 = math.sqrt(3.0)
 
 
 @njit(cache=True)
-def _slice_intervals(vx, vy, y, radius, lo, hi):
+def _edge_ranges(vx, vy, h):
+    """Heights ``(ylo, yhi)`` of each edge's sweep ``e (+) H``, widened by 1e-9 R: a line
+    outside them meets neither the sweep nor the edge (``_slice_intervals`` skips the edge)."""
+    n = vx.shape[0]
+    ylo = np.empty(n)
+    yhi = np.empty(n)
+    pad = 1e-9 * h
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        ylo[i] = min(vy[i], vy[j]) - h - pad
+        yhi[i] = max(vy[i], vy[j]) + h + pad
+    return ylo, yhi
+
+
+@njit(cache=True)
+def _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi):
     """Open intervals of the horizontal line ``y`` inside ``M = D (+) H``; returns their number.
 
-    ``lo``/``hi`` are scratch arrays of length >= 2 n (n = number of vertices).
+    ``lo``/``hi`` are scratch arrays of length >= 2 n (n = number of vertices); ``ylo, yhi``
+    the edges' :func:`_edge_ranges`: an edge whose sweep the line clearly misses is skipped
+    before any arithmetic (by a margin far above rounding: exactly the edges that the
+    computation below would find empty, so the intervals are the same, bit for bit).
     """
     n = vx.shape[0]
     h = 0.5 * _SQRT3 * radius  # apothem of the hexagon
@@ -53,6 +71,8 @@ def _slice_intervals(vx, vy, y, radius, lo, hi):
     # w(eta) = R - |eta| / sqrt(3) the half-width of H at height eta: piecewise linear, so
     # the extremes are at the ends of the feasible s-range or where eta = 0.
     for i in range(n):
+        if y >= yhi[i] or y <= ylo[i]:
+            continue
         j = i + 1 if i + 1 < n else 0
         px = vx[i]
         py = vy[i]
@@ -213,6 +233,7 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
     hi = np.empty(2 * n + 2)
     mlo = np.empty(2 * n + 2)
     mhi = np.empty(2 * n + 2)
+    ylo, yhi = _edge_ranges(vx, vy, h)
     for iy in range(n_y):
         dy = iy * step_y
         # rows k with ymin < k row - dy < ymax
@@ -222,7 +243,7 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
             y = kr * row - dy
             if y <= ymin or y >= ymax:
                 continue
-            m = _slice_intervals(vx, vy, y, radius, lo, hi)
+            m = _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi)
             m = _merge(lo, hi, m, mlo, mhi)
             off = 1.5 * radius * (kr % 2)
             for t in range(m):
@@ -262,6 +283,7 @@ def active_centers(vx, vy, radius, dx, dy, out):
     hi = np.empty(2 * n + 2)
     mlo = np.empty(2 * n + 2)
     mhi = np.empty(2 * n + 2)
+    ylo, yhi = _edge_ranges(vx, vy, h)
     cnt = 0
     k0 = int(math.floor((ymin + dy) / row))
     k1 = int(math.ceil((ymax + dy) / row))
@@ -269,7 +291,7 @@ def active_centers(vx, vy, radius, dx, dy, out):
         y = kr * row - dy
         if y <= ymin or y >= ymax:
             continue
-        m = _slice_intervals(vx, vy, y, radius, lo, hi)
+        m = _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi)
         m = _merge(lo, hi, m, mlo, mhi)
         off = 1.5 * radius * (kr % 2)
         for t in range(m):
@@ -840,3 +862,93 @@ def min_enclosing_circles(px, py, starts, out):
         out[q, 0] = cx
         out[q, 1] = cy
     return OK
+
+
+# ----------------------------------------------------------------------------------------
+# The continuous refinement's k-centre descent (placement._refine), compiled
+
+#: :func:`refine_assign`'s answers: every point is within R of its centre (the caller asks
+#: whether the circles cover the defect, then calls again to go on), a centre lost all its
+#: points, or the clusters' one-centres were moved (the caller pushes them apart).
+REFINE_CHECK = 0
+REFINE_LOST = 1
+REFINE_MOVED = 2
+
+
+@njit(cache=True)
+def refine_assign(px, py, c, one, prev_a, state, radius):
+    """One iteration of the projected k-centre descent of ``placement._refine`` up to the
+    push: the sample points ``(px, py)`` assigned to their nearest centre of ``c`` (k, 2)
+    (the first of equals), and the one-centres ``one`` (k, 2) of the clusters whose points
+    changed moved to their minimum enclosing circle's centre.
+
+    Returns :data:`REFINE_CHECK` when every point is within ``radius`` of its centre and this
+    iteration's check is not done yet (``state[0]``: set on return; the caller checks
+    coverage exactly and calls again), :data:`REFINE_LOST` when a centre has no point, else
+    :data:`REFINE_MOVED`.  ``state`` (2,) int64: (the check is done, ``prev_a`` holds the
+    previous iteration's assignment).  The same arithmetic, point by point, as the NumPy code
+    it replaces (``np.hypot`` is the C library's ``hypot``, as here).
+    """
+    n_pts = px.shape[0]
+    k = c.shape[0]
+    a = np.empty(n_pts, np.int64)
+    worst = -np.inf
+    for p in range(n_pts):
+        best = np.inf
+        bi = 0
+        for q in range(k):
+            d = math.hypot(px[p] - c[q, 0], py[p] - c[q, 1])
+            if d < best:
+                best = d
+                bi = q
+        a[p] = bi
+        if best > worst:
+            worst = best
+    if state[0] == 0 and worst <= radius:
+        state[0] = 1
+        return REFINE_CHECK
+    state[0] = 0
+    count = np.zeros(k, np.int64)
+    for p in range(n_pts):
+        count[a[p]] += 1
+    for q in range(k):
+        if count[q] == 0:
+            return REFINE_LOST
+    changed = np.zeros(k, np.bool_)
+    if state[1] == 0:
+        changed[:] = True
+    else:
+        for p in range(n_pts):
+            if a[p] != prev_a[p]:
+                changed[a[p]] = True
+                changed[prev_a[p]] = True
+    label = np.empty(k, np.int64)
+    n_todo = 0
+    for q in range(k):
+        if changed[q]:
+            label[n_todo] = q
+            n_todo += 1
+    if n_todo:
+        # the points of the changed clusters, cluster by cluster in ascending order, each in
+        # the points' order (what a stable sort by cluster gives)
+        qx = np.empty(n_pts)
+        qy = np.empty(n_pts)
+        starts = np.empty(n_todo + 1, np.int64)
+        m = 0
+        for t in range(n_todo):
+            starts[t] = m
+            q = label[t]
+            for p in range(n_pts):
+                if a[p] == q:
+                    qx[m] = px[p]
+                    qy[m] = py[p]
+                    m += 1
+        starts[n_todo] = m
+        centres = np.empty((n_todo, 2))
+        min_enclosing_circles(qx[:m], qy[:m], starts, centres)
+        for t in range(n_todo):
+            one[label[t], 0] = centres[t, 0]
+            one[label[t], 1] = centres[t, 1]
+    prev_a[:] = a
+    state[1] = 1
+    return REFINE_MOVED

@@ -712,38 +712,23 @@ def _refine(
     r = cfg.radius
     dmin = _min_distance(cfg)
     c = _push_apart(centers, dmin)
-    k = len(c)
-    prev_a: np.ndarray | None = None
-    one = np.empty((k, 2))  # the one-centres of the clusters (before the push)
-    for _ in range(cfg.refine_iterations):
-        d = np.hypot(*(points[:, None, :] - c[None, :, :]).transpose(2, 0, 1))
-        a = d.argmin(axis=1)
-        worst = d[np.arange(len(points)), a].max()
-        if worst <= r and _covers(c, defect, r, 0.0):
-            return c
-        if np.bincount(a, minlength=k).min() == 0:  # a centre lost all its points
+    # each iteration's assignment and one-centres compiled (``_placement_kernels.
+    # refine_assign``: the same arithmetic as the NumPy code it replaced); the push (on Python
+    # floats) and the exact coverage checks here
+    px, py = _xy(points)
+    one = np.empty_like(c)  # the one-centres of the clusters (before the push)
+    prev_a = np.empty(len(points), dtype=np.int64)
+    state = np.zeros(2, dtype=np.int64)
+    it = 0
+    while it < cfg.refine_iterations:
+        status = _k.refine_assign(px, py, c, one, prev_a, state, r)
+        if status == _k.REFINE_CHECK:
+            if _covers(c, defect, r, 0.0):
+                return c
+            continue
+        if status == _k.REFINE_LOST:
             return None
-        # Only the clusters whose points changed need a new minimum enclosing circle: the
-        # others are the same point sets in the same order, so they keep their centre.
-        if prev_a is None:
-            todo = np.arange(k)
-        else:
-            moved = a != prev_a
-            changed = np.zeros(k, dtype=bool)
-            changed[a[moved]] = True
-            changed[prev_a[moved]] = True
-            todo = np.flatnonzero(changed)
-        if len(todo):
-            sel = changed[a] if prev_a is not None else np.ones(len(a), dtype=bool)
-            lab = np.searchsorted(todo, a[sel])
-            o = np.argsort(lab, kind="stable")
-            pts = points[sel][o]
-            starts = np.searchsorted(lab[o], np.arange(len(todo) + 1))
-            centres = np.empty((len(todo), 2))
-            _k.min_enclosing_circles(np.ascontiguousarray(pts[:, 0]),
-                                     np.ascontiguousarray(pts[:, 1]), starts, centres)
-            one[todo] = centres
-        prev_a = a
+        it += 1
         new = _push_apart(one, dmin)
         if np.abs(new - c).max() < 1e-6:
             break
