@@ -362,15 +362,18 @@ def _open_stage(out):
 
 def _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_cb, source,
               report, t_wall) -> RunResult:
+    from linesim.record.memory import arrow_system_pool
     from linesim.record.store import RESULTS_FILE, ResultsWriter
 
     # the results store is written while the run goes on: the state, signal, event, motion,
     # positioning and patch records stream to it in chunks, and the KPIs, the Parquet files
-    # and the report read them back a part at a time (memory does not grow with the horizon)
+    # and the report read them back a part at a time (memory does not grow with the horizon;
+    # what each step frees goes back to the system: linesim.record.memory)
     writer = None if stage is None else ResultsWriter(stage.file(RESULTS_FILE))
     try:
-        return _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check,
-                              report_cb, source, report, t_wall, writer)
+        with arrow_system_pool():
+            return _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check,
+                                  report_cb, source, report, t_wall, writer)
     finally:
         if writer is not None:
             writer.abort()  # unless finished

@@ -83,7 +83,8 @@ def _rows(draw_value):
 def test_kept_columns_give_the_table_the_store_gives_back(chunks, homogeneous):
     """SQLite (its type affinity) and pandas' reading of the rows are the reference."""
     from linesim.record.columns import TypedColumns
-    from linesim.record.store import RESULTS, _select
+    from linesim.record.source import records
+    from linesim.record.store import RESULTS
     from linesim.record.store_sqlite import connect
 
     if homogeneous:  # one kind of value per column across the chunks, as a run writes them
@@ -103,7 +104,50 @@ def test_kept_columns_give_the_table_the_store_gives_back(chunks, homogeneous):
         if got is None:  # not kept exactly: the table is read back, as before
             assert not kept.exact or not kept.rows
             return
-        pd.testing.assert_frame_equal(got, _select(con, "states"))
+        pd.testing.assert_frame_equal(got, records(con.execute(
+            "SELECT * FROM states ORDER BY rowid").fetchall(), table.names))
+    finally:
+        con.close()
+
+
+@settings(max_examples=80, deadline=None)
+@given(chunks=st.lists(st.one_of(
+    _rows([_TEXT, _INTEGER, _TEXT, _TEXT, _REAL, _REAL]),
+    _rows([_ANY, _ANY, _ANY, _ANY, _ANY, _ANY])), min_size=1, max_size=4),
+    homogeneous=st.booleans(), at_a_time=st.integers(1, 7))
+def test_a_store_read_a_few_rows_at_a_time_equals_its_rows_read_at_once(chunks, homogeneous,
+                                                                         at_a_time):
+    """The store's reader (typed columns filled ``at_a_time`` rows at a time, text in Arrow
+    arrays) against pandas' reading of every row at once, also for a part (``WHERE``) and a
+    window of the table; where the reader gives up, the rows are read at once."""
+    from linesim.record import source as S
+    from linesim.record.store import RESULTS
+    from linesim.record.store_sqlite import connect
+
+    if homogeneous:
+        chunks = chunks[:1]
+    table = RESULTS.table("states")
+    con = connect(None, RESULTS, "private")
+    try:
+        con.execute(table.ddl())
+        try:
+            for rows in chunks:
+                con.executemany(table.insert(), rows)
+        except (OverflowError, sqlite3.Error):
+            return  # the store refuses the rows
+        sql = "SELECT * FROM states ORDER BY rowid"
+        want = S.records(con.execute(sql).fetchall(), table.names)
+        got = S.read_rows(con.execute(sql), S._declared("states", table.names), at_a_time)
+        if got is None:  # nothing, or not exactly: select reads the rows at once
+            assert not len(want) or not S.read_rows(con.execute(sql), table.columns)
+        else:
+            pd.testing.assert_frame_equal(got, want)
+        pd.testing.assert_frame_equal(S.select(con, "states"), want)
+        where = "WHERE component IN (?, ?)"
+        part = S.records(con.execute(f"SELECT * FROM states {where} ORDER BY rowid",
+                                     ("line1.robot1", "")).fetchall(), table.names)
+        pd.testing.assert_frame_equal(
+            S.select(con, "states", ("component", ["line1.robot1", ""])), part)
     finally:
         con.close()
 

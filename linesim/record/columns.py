@@ -17,7 +17,8 @@ pandas reads the rows (``DataFrame.from_records(..., coerce_float=True)``):
   as NULL) as NaN; ``-0.0`` as ``0.0`` (SQLite keeps no sign of zero);
 * ``INTEGER``: whole numbers as ``int64``; with a NULL or a fraction anywhere in the table the
   column is ``float64`` (NaN for NULL), as pandas reads such a column;
-* ``TEXT``: strings (``None`` is NA) as pandas' text dtype;
+* ``TEXT``: strings (``None`` is NA) as pandas' text dtype (each chunk's strings copied into
+  an Arrow array as it comes, when that dtype is Arrow's: no Python string is kept);
 * a column with nothing but NULLs is ``object`` (``None``).
 
 Anything else (text in a numeric column, a number in a text column, an integer beyond 64
@@ -33,11 +34,14 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 
 __all__ = ["TEXT_DTYPE", "TypedColumns"]
 
 #: pandas' text dtype, as it reads a column of strings (NaN for a missing value)
 TEXT_DTYPE = pd.StringDtype(na_value=np.nan)
+#: whether that dtype holds its strings in Arrow arrays (pandas 3 with pyarrow)
+_ARROW_TEXT = getattr(TEXT_DTYPE, "storage", "") == "pyarrow"
 
 
 class TypedColumns:
@@ -97,11 +101,22 @@ class TypedColumns:
 
 def _chunk(sql: str, col: np.ndarray) -> tuple[str, np.ndarray] | None:
     """One column of a chunk (an object array) as the store keeps it, or None if not kept
-    exactly: kind "t" text (an object array, checked when the column is made), "f" float64
+    exactly: kind "t" text (an object array, checked when the column is made), "a" text as
+    an Arrow array (checked), "n" a text column's chunk of nothing but NULLs, "f" float64
     (NaN: NULL), "i" int64, "w" float64 of whole numbers (an INTEGER column's, stored as
     integers)."""
     if sql == "TEXT":
-        return "t", col
+        if not _ARROW_TEXT:
+            return "t", col
+        what = pd.api.types.infer_dtype(col, skipna=True)
+        if what == "empty":  # nothing but NULLs (so far)
+            return "n", np.empty(len(col), dtype=object)
+        if what != "string":
+            return None  # a number in a text column, ...
+        try:
+            return "a", pa.array(col, type=pa.large_string(), from_pandas=True)
+        except (pa.ArrowException, UnicodeError):
+            return None
     what = pd.api.types.infer_dtype(col, skipna=True)
     if what not in _NUMBERS:
         return None  # text in a number column, ...
@@ -130,6 +145,11 @@ _NUMBERS = ("floating", "integer", "mixed-integer-float", "boolean", "empty")
 def _column(chunks: list[tuple[str, np.ndarray]], n: int) -> Any:
     """A whole column from its chunks (None if it cannot be made exactly)."""
     kinds = {k for k, _ in chunks}
+    if kinds <= {"a", "n"}:
+        if "a" not in kinds:  # nothing but NULLs
+            return np.full(n, None, dtype=object)
+        parts = [a if k == "a" else pa.nulls(len(a), pa.large_string()) for k, a in chunks]
+        return pd.array(pa.chunked_array(parts).combine_chunks(), dtype=TEXT_DTYPE)
     if "t" in kinds:
         if kinds != {"t"}:
             return None

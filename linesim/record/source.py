@@ -18,11 +18,12 @@ panel or side) are held in memory as the run made them, in both kinds of source.
 from __future__ import annotations
 
 import sqlite3
-from collections.abc import Collection, Iterator, Mapping
+from collections.abc import Collection, Iterator, Mapping, Sequence
 from typing import Any, Protocol
 
 import pandas as pd
 
+from linesim.record.columns import TypedColumns
 from linesim.record.store_sqlite import REPLICATION, RESULTS, columns_of, ident, tables_of
 
 __all__ = ["FrameSource", "StoreSource", "TableSource", "as_source", "time_sorted",
@@ -137,9 +138,44 @@ def select(con: sqlite3.Connection, table: str,
         where += " AND" if where else " WHERE"
         where += f" {ident('end')} > ? AND {ident('start')} < ?"
         params = (*params, float(between[0]), float(between[1]))
-    rows = con.execute(f"SELECT {cols} FROM {ident(table)}{where} ORDER BY rowid",
-                       params).fetchall()
+    sql = f"SELECT {cols} FROM {ident(table)}{where} ORDER BY rowid"
+    got = read_rows(con.execute(sql, params), _declared(table, names))
+    if got is not None:
+        return got
+    return records(con.execute(sql, params).fetchall(), names)
+
+
+#: Rows read from a store at a time: the Python objects of one chunk are alive at once, the
+#: table itself is kept as typed columns (:class:`linesim.record.columns.TypedColumns`).
+READ_ROWS = 20_000
+
+
+def records(rows: list[tuple[Any, ...]], names: Sequence[str]) -> pd.DataFrame:
+    """Rows as pandas reads SQL (numbers coerced): what :func:`read_rows` makes, from every
+    row at once (a Python object per cell)."""
     return pd.DataFrame.from_records(rows, columns=list(names), coerce_float=True)
+
+
+def read_rows(cur: sqlite3.Cursor, columns: Sequence[tuple[str, str]],
+              rows: int = READ_ROWS) -> pd.DataFrame | None:
+    """The cursor's rows as :func:`records` makes them, read ``rows`` at a time into typed
+    columns (``columns``: the ``(name, SQL type)`` of each; a store gives back values of
+    those types, which the columns keep exactly); None if there are none or the columns
+    could not keep them exactly (the caller then reads them as :func:`records`)."""
+    kept = TypedColumns(columns)
+    while kept.exact:
+        got = cur.fetchmany(rows)
+        if not got:
+            return kept.frame()
+        kept.add(got)
+    cur.close()
+    return None
+
+
+def _declared(table: str, names: Sequence[str]) -> list[tuple[str, str]]:
+    """``(name, SQL type)`` of the named columns of a results store table."""
+    declared = dict(RESULTS.table(table).columns)
+    return [(c, "INTEGER" if c == REPLICATION[0] else declared[c]) for c in names]
 
 
 class StoreSource:
@@ -203,7 +239,8 @@ class StoreSource:
 
     def chunks(self, table: str, rows: int) -> Iterator[pd.DataFrame]:
         """The whole table in time order (stable; a missing time last, as pandas sorts), in
-        frames of ``rows`` rows, each as pandas reads SQL (the caller makes the dtypes one:
+        frames of ``rows`` rows, each as pandas reads SQL (:func:`read_rows`; the caller
+        makes the dtypes one:
         :func:`linesim.record.store.export_parquet`)."""
         names = column_names(self.con, table)
         key = next(k for k in TIME_KEYS if k in names)
@@ -212,8 +249,12 @@ class StoreSource:
         cur = self.con.execute(
             f"SELECT {cols} FROM {ident(table)} ORDER BY {rep}{ident(key)} IS NULL, "
             f"{ident(key)}, rowid")
+        declared = _declared(table, names)
         while True:
             got = cur.fetchmany(rows)
             if not got:
                 return
-            yield pd.DataFrame.from_records(got, columns=list(names), coerce_float=True)
+            kept = TypedColumns(declared)
+            kept.add(got)
+            frame = kept.frame()
+            yield records(got, names) if frame is None else frame

@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from linesim.record.columns import TEXT_DTYPE, TypedColumns
-from linesim.record.source import TIME_KEYS, StoreSource, column_names
+from linesim.record.source import READ_ROWS, TIME_KEYS, StoreSource, column_names
 from linesim.record.source import select as _select
 from linesim.record.source import time_sorted as _time_sorted
 from linesim.record.store_cache import ProgramStore
@@ -369,18 +369,31 @@ def _parquet_by_chunks(source: StoreSource, table: str, dtypes: Mapping[str, Any
     import pyarrow.parquet as pq
 
     writer = None
+    group: list[pd.DataFrame] = []  # the next row group's frames, in the table's dtypes
+
+    def write() -> None:
+        nonlocal writer
+        frame = pd.concat(group, ignore_index=True) if len(group) > 1 else group[0]
+        group.clear()
+        data = pa.Table.from_pandas(frame, preserve_index=False,
+                                    schema=None if writer is None else writer.schema)
+        if writer is None:
+            writer = pq.ParquetWriter(f, data.schema)
+        writer.write_table(data)
+
     try:
-        for chunk in source.chunks(table, PARQUET_ROWS):
+        # read READ_ROWS rows at a time (their Python objects), written PARQUET_ROWS at a time
+        for chunk in source.chunks(table, min(READ_ROWS, PARQUET_ROWS)):
             for col, dtype in dtypes.items():
                 if dtype is object:
                     chunk[col] = pd.Series([None] * len(chunk), dtype=object)
                 elif chunk[col].dtype != dtype:
                     chunk[col] = chunk[col].astype(dtype)
-            data = pa.Table.from_pandas(chunk, preserve_index=False,
-                                        schema=None if writer is None else writer.schema)
-            if writer is None:
-                writer = pq.ParquetWriter(f, data.schema)
-            writer.write_table(data)
+            group.append(chunk)
+            if sum(map(len, group)) >= PARQUET_ROWS:
+                write()
+        if group:
+            write()
     finally:
         if writer is not None:
             writer.close()

@@ -318,16 +318,18 @@ def write_report(out: str | Path, tables: Mapping[str, Any],
         figs = []
         if job is not None:
             figs = [(FIGURES[p.stem][0], p.relative_to(out).as_posix()) for p in job.wait()]
-        page = H.page(name, str(layout.get("description", "")), meta_line, figures, anim,
-                      panel_ids, H.kpi_tables(kp, meta), figs, kp["window"]["start"],
-                      plotly.offline.get_plotlyjs(), _EXPLAIN,
-                      {"bottleneck": H.bottleneck_note(kp)})
+        parts = H.page_parts(name, str(layout.get("description", "")), meta_line, figures,
+                             anim, panel_ids, H.kpi_tables(kp, meta), figs,
+                             kp["window"]["start"], plotly.offline.get_plotlyjs(), _EXPLAIN,
+                             {"bottleneck": H.bottleneck_note(kp)})
+        target = out / "report.html"
+        tmp = target.with_name("report.html.tmp")
+        with open(tmp, "w", encoding="utf-8") as f:
+            for part in parts:  # (written as made: the page is never one string)
+                f.write(part)
     finally:
         if job is not None:
             job.close()
-    target = out / "report.html"
-    tmp = target.with_name("report.html.tmp")
-    tmp.write_text(page, encoding="utf-8")
     os.replace(tmp, target)
     return target
 

@@ -15,7 +15,7 @@ import base64
 import html
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -684,6 +684,17 @@ def page(name: str, description: str, meta_line: str, figures: Mapping[str, Any]
          pngs: list[tuple[str, str]], start: float, plotly_js: str,
          explain: Mapping[str, str], notes: Mapping[str, str] | None = None) -> str:
     """The whole HTML page (``notes``: HTML below a section's charts, by section id)."""
+    return "".join(page_parts(name, description, meta_line, figures, anim, panels, kpi_html,
+                              pngs, start, plotly_js, explain, notes))
+
+
+def page_parts(name: str, description: str, meta_line: str, figures: Mapping[str, Any],
+               anim: Mapping[str, Any] | None, panels: list[str], kpi_html: str,
+               pngs: list[tuple[str, str]], start: float, plotly_js: str,
+               explain: Mapping[str, str], notes: Mapping[str, str] | None = None
+               ) -> Iterator[str]:
+    """:func:`page` in the order of the page, a part at a time (the page's file is written
+    part by part: the page is some megabytes, plotly.js and the figures' data)."""
     notes = notes or {}
 
     def sec(sid: str, title: str, body: str) -> str:
@@ -719,20 +730,22 @@ def page(name: str, description: str, meta_line: str, figures: Mapping[str, Any]
     imgs = "".join(f'<figure><img src="{html.escape(src)}" alt="{html.escape(t)}" '
                    f'loading="lazy"><figcaption>{html.escape(t)}</figcaption></figure>'
                    for t, src in pngs)
-    payload = to_js({"figures": figures, "animation": anim, "panels": panels,
-                     "start": start})
-    return f"""<!doctype html>
+    yield f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>linesim report: {html.escape(name)}</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <style>{_CSS}</style>
-<script>{plotly_js}</script>
+<script>"""
+    yield plotly_js
+    yield f"""</script>
 </head><body>
 <h1>linesim report: {html.escape(name)}</h1>
 <p class="meta">{html.escape(description)}<br>{meta_line}</p>
 <nav>{nav}</nav>
 {"".join(body)}
 <section id="pngs"><h2>Figures for papers (PNG)</h2>{imgs}</section>
-<script>const LINESIM = {payload};</script>
+<script>const LINESIM = """
+    yield to_js({"figures": figures, "animation": anim, "panels": panels, "start": start})
+    yield f""";</script>
 <script>{_script()}</script>
 </body></html>
 """
