@@ -549,3 +549,28 @@ def test_slip_disturbance_is_twice_continuously_differentiable():
         dd = np.diff(d.eps_x1.values, 2) / ts**2
         assert np.max(np.abs(dd)) > 0.1  # there is slip acceleration to look at
         assert np.max(np.abs(np.diff(dd))) <= 0.2 * np.max(np.abs(dd))
+
+
+@settings(max_examples=40, deadline=None)
+@given(mode=st.sampled_from(["table1", "table2", "coupled", "empty1", "empty2"]),
+       x0=st.floats(0.2, 1.5), dx=st.floats(-0.6, 0.6), y0=st.floats(0.0, 0.4),
+       dy=st.floats(-0.2, 0.2), mass=st.floats(4.0, 20.0), length=st.floats(1.0, 3.0),
+       seed=st.integers(0, 2**32 - 1), variant=st.sampled_from(["default", "dropout", "fixed"]))
+def test_the_plants_action_runner_equals_simulate_positioning(mode, x0, dx, y0, dy, mass,
+                                                             length, seed, variant):
+    # the plant's dynamic actions (action_runner): the fields it reads equal those of the
+    # public entry point bit for bit, from the same draws (the generators end alike)
+    from linesim.control.positioning import action_runner
+
+    params = {"default": ControlParams(),
+              "dropout": ControlParams(camera={"dropout": 0.3}),
+              "fixed": ControlParams(camera={"random_phase": False})}[variant]
+    start, target = (x0, y0), (x0 + dx, y0 + dy)
+    a_rng, b_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    got = action_runner(params)(mode, start, target, panel_mass=mass, panel_length=length,
+                                fidelity="dynamic", rng=a_rng)
+    ref = simulate_positioning(mode, start, target, panel_mass=mass, panel_length=length,
+                               params=params, rng=b_rng)
+    assert (got.duration, got.error_x, got.error_y, got.updates, got.confirmed) == (
+        ref.duration, ref.error_x, ref.error_y, ref.updates, ref.confirmed)
+    assert a_rng.bit_generator.state == b_rng.bit_generator.state

@@ -54,8 +54,9 @@ the panel while ``[x - L, x]`` overlaps its range), ``y`` its lateral position.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -82,7 +83,8 @@ _MODES = {
     "empty2": K.MODE_EMPTY2,
 }
 
-__all__ = ["PositioningResult", "simulate_positioning", "TRACE_COLUMNS"]
+__all__ = ["ActionOutcome", "PositioningResult", "TRACE_COLUMNS", "action_runner",
+           "simulate_positioning"]
 
 
 @dataclass(frozen=True)
@@ -261,11 +263,7 @@ def simulate_positioning(
     status = K.run_drawn_action(_settings(params), _MODES[mode], x0, y0, x1, y1, panel_mass,
                                 panel_length, *_draws(params, rng), record, trace, result)
     if status < 0:
-        raise ValueError(
-            f"trajectory planning failed (status {status}) for the move from {start!r} to "
-            f"{target!r} with limits x={params.limits.x.as_tuple()}, "
-            f"y={params.limits.y.as_tuple()}"
-        )
+        _plan_failed(status, start, target, params)
     (duration, error_x, error_y, updates, peak_m, peak_f, steps, confirmed, t_traj, t_pos,
      rows) = result.item()
     df = None
@@ -276,6 +274,57 @@ def simulate_positioning(
         duration=duration, error_x=error_x, error_y=error_y, updates=updates,
         peak_torque_ratio=peak_m, peak_force_ratio=peak_f, confirmed=bool(confirmed),
         trajectory_time=t_traj, positioned_time=t_pos, steps=steps, trace=df,
+    )
+
+
+class ActionOutcome(NamedTuple):
+    """What a plant reads of one dynamic positioning action (the fields of
+    :class:`PositioningResult` of those names, the same values)."""
+
+    duration: float
+    error_x: float
+    error_y: float
+    updates: int
+    confirmed: bool
+
+
+def action_runner(params: ControlParams) -> Callable[..., ActionOutcome]:
+    """:func:`simulate_positioning` of the ``dynamic`` fidelity for a plant that runs many
+    actions with one set of parameters: ``run(mode, start, target, *, panel_mass,
+    panel_length, rng, **_)`` returns the :class:`ActionOutcome` of the action, the same
+    floats from the same draws of ``rng`` and the same kernel call (a test compares them).
+
+    The settings are packed once and the result record made once; the argument checks of
+    :func:`simulate_positioning` are left to the caller (a plant's moves come from
+    validated layouts and programs), and no trace is recorded.  The draws are made, as
+    there, in the generator's order (:func:`_draws`)."""
+    settings = _settings(params)
+    result = np.empty(1, RESULT)
+    modes, kernel, no_trace = _MODES, K.run_drawn_action, _NO_TRACE
+
+    def run(mode: Mode, start: tuple[float, float], target: tuple[float, float], *,
+            panel_mass: float, panel_length: float, rng: np.random.Generator | None,
+            **ignored: Any) -> ActionOutcome:
+        x0, y0 = start
+        x1, y1 = target
+        # (floats, as simulate_positioning's checks make them: one compiled signature)
+        status = kernel(settings, modes[mode], float(x0), float(y0), float(x1), float(y1),
+                        panel_mass, panel_length, *_draws(params, rng), False, no_trace,
+                        result)
+        if status < 0:
+            _plan_failed(status, start, target, params)
+        out = result.item()  # (the fields of RESULT in order)
+        return ActionOutcome(out[0], out[1], out[2], out[3], bool(out[7]))
+
+    return run
+
+
+def _plan_failed(status: int, start: Any, target: Any, params: ControlParams) -> None:
+    """Raise the error of a failed trajectory planning (kernel status ``status``)."""
+    raise ValueError(
+        f"trajectory planning failed (status {status}) for the move from {start!r} to "
+        f"{target!r} with limits x={params.limits.x.as_tuple()}, "
+        f"y={params.limits.y.as_tuple()}"
     )
 
 

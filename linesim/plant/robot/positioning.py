@@ -115,10 +115,16 @@ class Positioning:
         if self._kinematic:
             positioner = kinematic_positioner(control)
         elif positioner is None:
-            # the positioning sub-simulation gets this robot's control parameters
+            # the positioning sub-simulation with this robot's control parameters: its
+            # dynamic fidelity through the runner that packs them once
+            # (linesim.control.positioning.action_runner, the same floats)
+            if robot.fidelity == "dynamic":
+                from linesim.control.positioning import action_runner
 
-            def positioner(*args: Any, **kw: Any) -> PositioningResultLike:
-                return default_positioner(*args, params=control, **kw)
+                positioner = action_runner(control)
+            else:
+                def positioner(*args: Any, **kw: Any) -> PositioningResultLike:
+                    return default_positioner(*args, params=control, **kw)
         self.positioner: Positioner = positioner
         self._ctrl: dict[str, bool] = {}
         # signal names of the controllers by mode (5.1: coupled switches both tables), made
