@@ -32,13 +32,23 @@ def _experiment_1(rule: str, seed: int):
 
 def _samples(r, params):
     """The delivered camera samples: time, position, updated, moved since the previous one."""
+    t, xp, updated, moved, _ = _samples_confirming(r, params)
+    return t, xp, updated, moved
+
+
+def _samples_confirming(r, params):
+    """:func:`_samples` and whether each sample confirms the panel on target (6.4): taken
+    with the reference at rest (its trajectory over) and within the tolerance narrowed by
+    half the camera resolution."""
     d = r.trace
     used = d[d["camera_used"].notna()]
     res = params.camera.resolution
     xp = used["camera_used"].to_numpy()
     before = np.concatenate([[np.floor(START / res + 0.5) * res], xp[:-1]])
     moved = np.abs(xp - before) > 0.5 * res
-    return used["t"].to_numpy(), xp, used["updated"].to_numpy(), moved
+    at_rest = (used["v_t"].to_numpy() == 0.0) & (used["a_t"].to_numpy() == 0.0)
+    confirms = at_rest & (np.abs(xp - GOAL) <= params.action.tolerance - 0.5 * res)
+    return used["t"].to_numpy(), xp, used["updated"].to_numpy(), moved, confirms
 
 
 @settings(max_examples=12, deadline=None)
@@ -46,10 +56,14 @@ def _samples(r, params):
 def test_every_new_position_of_a_moving_panel_replans_until_the_action_is_positioned(seed):
     r, params = _experiment_1("refresh", seed)
     assert r.confirmed and abs(r.error_x) <= params.action.tolerance
-    t, xp, updated, moved = _samples(r, params)
+    t, xp, updated, moved, confirms = _samples_confirming(r, params)
     before = t < r.positioned_time - 1e-9
-    # Algorithm 6, line 6: each sample of a moving panel before the action is positioned
-    assert updated[before & moved].all()
+    # Algorithm 6, line 6: each sample of a moving panel before the action is positioned,
+    # unless it confirms the panel on target (it re-plans nothing; if the panel then slips
+    # out of the band while settling, a later sample re-plans and the action is positioned
+    # anew, after it: seed 695)
+    assert updated[before & moved & ~confirms].all()
+    assert not updated[confirms].any()
     # the sample that shows the panel positioned re-plans nothing (6.4, Figure 6.8)
     at = np.isclose(t, r.positioned_time)
     assert at.sum() == 1 and not updated[at].any()
