@@ -124,9 +124,10 @@ def test_exact_never_worse_than_hex_and_its_bound_holds(d):
         assert pl.lower_bound <= pl.count
         assert covered_on_dense_points(d, pl.centers, spacing=5e-4)
     free = place_patches(d, OUTLINE, method="exact", time_budget=0.5, **FREE)
-    # a bound under constraints is a bound of the unconstrained problem too
     assert free.feasible and free.lower_bound <= free.count
-    assert pl.lower_bound <= free.count or not pl.feasible
+    # the bound without constraints holds for every covering within them (the bound under
+    # them may exceed the unconstrained optimum: the overlap limit costs patches)
+    assert free.lower_bound <= pl.count or not pl.feasible
 
 
 def test_rescue_before_reject_patches_what_the_lattice_cannot():
@@ -320,3 +321,172 @@ def test_separated_descent_keeps_the_overlap_limit_and_reports_its_radius(seed, 
     # the radius is the points' distance to their nearest centre (scipy, independently)
     assert rho == pytest.approx(scipy.spatial.distance.cdist(pts, c).min(axis=1).max(),
                                 rel=1e-12)
+
+
+# ----------------------------------------------------------------------------------------
+# The lower bound under the overlap limit (centres at least dmin apart)
+
+def _dmin() -> float:
+    from linesim.optimize.placement import _min_distance_of
+
+    return _min_distance_of(R, PlacementConfig().max_overlap_fraction)
+
+
+def _disc_region(points: np.ndarray, radius: float, circumscribed: bool) -> Polygon:
+    """The centres within ``radius`` of every point, as a shapely polygon: the disks are
+    inscribed 1024-gons (inside the true region) or circumscribed ones (around it)."""
+    n = 1024
+    r = radius / math.cos(math.pi / n) if circumscribed else radius
+    out = None
+    for x, y in points:
+        t = np.linspace(0, 2 * math.pi, n, endpoint=False)
+        disk = Polygon(np.c_[x + r * np.cos(t), y + r * np.sin(t)])
+        out = disk if out is None else out.intersection(disk)
+    return out
+
+
+def _max_distance(a: Polygon, b: Polygon) -> float:
+    """Largest distance between two convex polygons (at their vertices)."""
+    pa = shapely.get_coordinates(a)
+    pb = shapely.get_coordinates(b)
+    return float(scipy.spatial.distance.cdist(pa, pb).max())
+
+
+def _two_separated_circles_cover(points: np.ndarray, dmin: float, circumscribed: bool) -> bool:
+    """Brute force over the splits of the points into two groups: the centre regions of
+    both non-empty and two of their points dmin apart (shapely polygons, not the code under
+    test).  Inscribed disks: True proves a covering; circumscribed: False proves none."""
+    n = len(points)
+    if shapely.minimum_bounding_radius(shapely.multipoints(points)) <= R:
+        return True  # one circle
+    for mask in range(1, 2 ** (n - 1)):
+        a = [i for i in range(n) if mask >> i & 1]
+        b = [i for i in range(n) if not mask >> i & 1]
+        fa = _disc_region(points[a], R, circumscribed)
+        fb = _disc_region(points[b], R, circumscribed)
+        if fa.is_empty or fb.is_empty or fa.area == 0 or fb.area == 0:
+            continue
+        if _max_distance(fa, fb) >= dmin:
+            return True
+    return False
+
+
+def test_separated_split_agrees_with_brute_force_on_two_circles():
+    # Two groups: the pairwise condition is the whole condition, so the search is exact
+    # up to its sampling slack (0.01 R), and a brute force with shapely decides the same
+    # wherever the answer holds with a margin of 2 % of dmin either way.
+    from linesim.optimize.exact import split_separated
+
+    dmin = _dmin()
+    rng = np.random.default_rng(3)
+    seen = {0: 0, 1: 0}
+    for _ in range(60):
+        n = int(rng.integers(3, 6))
+        pts = np.array([1.0, 0.25]) + rng.uniform(-1.6 * R, 1.6 * R, size=(n, 2))
+        status, assign, _ = split_separated(pts, 2, R, dmin)
+        assert status in (0, 1)
+        if _two_separated_circles_cover(pts, dmin * 1.02, circumscribed=False):
+            assert status == 1  # a covering exists: no proof may say otherwise
+            seen[1] += 1
+        elif not _two_separated_circles_cover(pts, dmin * 0.98, circumscribed=True):
+            assert status == 0  # none exists, with margin: the search must prove it
+            seen[0] += 1
+        if status == 1:
+            assert set(assign.tolist()) <= {0, 1}
+    assert seen[0] >= 5 and seen[1] >= 5  # both answers were exercised
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 10_000), st.integers(2, 5))
+def test_separated_bound_never_refutes_an_existing_covering(seed, k):
+    # k circles with centres at least dmin apart, points (or a defect) inside their union:
+    # neither k nor k + 1 circles may be refuted.
+    from linesim.optimize.exact import push_apart, separated_infeasible, split_separated
+
+    dmin = _dmin()
+    rng = np.random.default_rng(seed)
+    c = push_apart(np.array([1.0, 0.25]) + rng.normal(size=(k, 2)) * R, dmin * 1.001)
+    assert scipy.spatial.distance.pdist(c).min() >= dmin
+    which = rng.integers(0, k, size=12)
+    ang = rng.uniform(0, 2 * math.pi, size=12)
+    rad = R * np.sqrt(rng.uniform(0, 1, size=12)) * 0.999
+    pts = c[which] + np.c_[rad * np.cos(ang), rad * np.sin(ang)]
+    assert split_separated(pts, k, R, dmin)[0] != 0
+    defect = shapely.union_all([shapely.Point(*q).buffer(0.98 * R) for q in c])
+    if isinstance(defect, Polygon) and not defect.interiors:
+        assert not separated_infeasible(defect, R, k, dmin)[0]
+        assert not separated_infeasible(defect, R, k + 1, dmin)[0]
+
+
+def test_push_apart_reaches_the_minimum_distance():
+    # The lattice refinement's few passes leave chains of close centres; the exact method's
+    # projection goes on until every pair is dmin apart (scipy, independently).
+    from linesim.optimize.exact import push_apart
+
+    dmin = _dmin()
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        k = int(rng.integers(2, 9))
+        c = rng.normal(size=(k, 2)) * R * rng.uniform(0.1, 2.0)
+        out = push_apart(c, dmin)
+        assert out.shape == c.shape
+        assert scipy.spatial.distance.pdist(out).min() >= dmin * (1 - 1e-9)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.integers(2, 6))
+def test_compiled_separated_descent_is_the_python_iteration(seed, k):
+    # The compiled descent (push_apart) against the same iteration in numpy with the same
+    # projection passed as an ordinary function.
+    from linesim.optimize.exact import defect_points, push_apart, separated_descent
+
+    rng = np.random.default_rng(seed)
+    d = shapely.affinity.rotate(shapely.box(1.0, 0.2, 1.0 + rng.uniform(1, 4) * R,
+                                            0.2 + rng.uniform(1, 3) * R), rng.uniform(0, 180))
+    pts = defect_points(d, R)
+    dmin = _dmin()
+    c0 = pts[rng.choice(len(pts), k)]
+    c1, rho1 = separated_descent(pts, c0, 40, dmin, push_apart)
+    c2, rho2 = separated_descent(pts, c0, 40, dmin, lambda c, m: push_apart(c, m))
+    assert rho1 == pytest.approx(rho2, rel=1e-9, abs=0) or rho1 == rho2
+    if math.isfinite(rho1):
+        np.testing.assert_allclose(c1, c2, rtol=0, atol=1e-12)
+
+
+def test_exact_proves_the_lattice_count_under_the_default_overlap_limit():
+    # A 2.2 R x 1.4 R rectangle: two circles cover it (centres on its long axis at +-x with
+    # 0.39 R <= x <= 0.71 R: its corners and the middle of its long sides), but not with
+    # centres sqrt(3) R apart (x >= 0.87 R); the default exact placement proves the
+    # lattice's three optimal under the limit.
+    d = shapely.box(1.0, 0.2, 1.0 + 2.2 * R, 0.2 + 1.4 * R)
+    pl = place_patches(d, OUTLINE, method="exact")
+    hexed = place_patches(d, OUTLINE, method="hex")
+    assert pl.feasible and pl.count <= hexed.count
+    assert pl.lower_bound == pl.count and pl.optimal
+    assert pl.count == 3
+    free = place_patches(d, OUTLINE, method="exact", **FREE)
+    assert free.count == free.lower_bound == 2
+
+
+def test_importing_the_exact_method_does_not_load_scipy_optimize():
+    import subprocess
+    import sys
+
+    code = ("import sys, linesim.optimize.exact; "
+            "sys.exit(1 if 'scipy.optimize' in sys.modules else 0)")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_candidate_centres_of_near_coincident_points_stay_finite():
+    import warnings
+
+    from linesim.optimize.exact import candidate_centres
+
+    p = np.array([[0.0, 0.0], [5e-324, 0.0], [0.01, 0.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        c = candidate_centres(p, R)
+    assert np.isfinite(c).all()
+    # the circles about the two coincident points meet the third's where each does
+    d = np.sqrt(((c[3:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
+    assert (np.isclose(d, R, rtol=1e-9).sum(axis=1) >= 2).all()

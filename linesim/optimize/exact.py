@@ -53,8 +53,6 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 from numba import njit
-from scipy.optimize import Bounds, LinearConstraint, milp
-from scipy.sparse import csc_array
 from shapely.geometry import Polygon
 
 from linesim.optimize import _placement_kernels as _k
@@ -71,6 +69,10 @@ COVER_RTOL = 1e-9
 #: R/8, its interior on a square grid of R/4.
 BOUNDARY_STEP = 1.0 / 8.0
 INTERIOR_STEP = 1.0 / 4.0
+
+#: Under an overlap limit, the largest radius [R] with which a start's descent may leave the
+#: defect's points for its covering to be polished (:func:`find_cover`).
+POLISH_REACH = 1.01
 
 #: Branch-and-bound nodes of one set-covering programme (HiGHS ``mip_max_nodes``): its work
 #: bound instead of a clock.  The programmes of a defect of a panel solve in a few nodes;
@@ -141,8 +143,14 @@ def candidate_centres(points: np.ndarray, radius: float) -> np.ndarray:
     ok = (d > 0) & (d <= 2.0 * radius)
     i, j, v, d = i[ok], j[ok], v[ok], d[ok]
     mid = 0.5 * (points[i] + points[j])
-    h = np.sqrt(np.maximum(radius**2 - (0.5 * d) ** 2, 0.0)) / d
-    perp = np.c_[-v[:, 1], v[:, 0]] * h[:, None]
+    half = np.sqrt(np.maximum(radius**2 - (0.5 * d) ** 2, 0.0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        perp = np.c_[-v[:, 1], v[:, 0]] * (half / d)[:, None]
+    bad = ~np.isfinite(perp).all(axis=1)
+    if bad.any():
+        # near-coincident points (d subnormal): the unit normal first, then the half chord
+        u = v[bad] / d[bad, None]
+        perp[bad] = np.c_[-u[:, 1], u[:, 0]] * half[bad, None]
     return np.concatenate([points, mid + perp, mid - perp])
 
 
@@ -202,6 +210,11 @@ def solve_cover(cov: np.ndarray, time_limit: float | None = None
     when one is given.  Returns (chosen column indices or None, proved lower bound of their
     number).
     """
+    # (imported here: scipy.optimize costs ~0.5 s to import, and under the overlap limit
+    # most defects are settled by the separated bound without a programme)
+    from scipy.optimize import Bounds, LinearConstraint, milp
+    from scipy.sparse import csc_array
+
     n_pts, n_c = cov.shape
     options: dict = {"node_limit": NODE_LIMIT, "disp": False}
     if time_limit is not None:
@@ -227,6 +240,286 @@ def cover_lower_bound(points: np.ndarray, radius: float, time_limit: float | Non
     chosen, bound = solve_cover(cov, time_limit)
     lb = max(1, math.ceil(bound - 1e-6))
     return lb, None if chosen is None else cands[chosen]
+
+
+# ----------------------------------------------------------------------------------------
+# The lower bound under the overlap limit
+
+#: Samples per circle of the feasible-centre regions in :func:`separated_infeasible` (their
+#: arcs between samples bulge at most R (1 - cos(pi / SEP_SAMPLES)) = 0.005 R beyond the
+#: chords, which the test adds back, so the bound stays proved).
+SEP_SAMPLES = 32
+
+#: Branch-and-bound nodes of one :func:`separated_infeasible` search (its work bound; a
+#: search stopped by it proves nothing).
+SEP_NODE_LIMIT = 3_000
+
+#: Rounds of :func:`separated_infeasible` (searches over the splits of a growing point set).
+SEP_ROUNDS = 8
+
+#: The first point set of :func:`separated_infeasible`: one point per this length of the
+#: defect's boundary [R] (farthest-point samples of the defect's points).
+SEP_SPACING = 0.5
+
+
+@njit(cache=True)
+def _inside_all(x, y, px, py, members, m, r2):
+    for q in range(m):
+        t = members[q]
+        if (x - px[t]) ** 2 + (y - py[t]) ** 2 > r2:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _region_points(t, px, py, members, m, qx, qy, qn, old, r, nsamp, outx, outy):
+    """Boundary points of F(S + {t}) (F(S): the intersection of the disks of radius r about
+    the points ``members[:m]`` of S, given by its boundary points ``old``): the points of
+    F(S)'s boundary inside the disk about t, the samples of t's circle inside F(S) and the
+    intersections of t's circle with the circles of S inside every disk.  Returns their
+    number (0: F(S + {t}) is empty; -1: more than ``outx`` holds)."""
+    r2 = r * r * (1.0 + 1e-9)
+    cap = outx.shape[0]
+    n = 0
+    x0 = px[t]
+    y0 = py[t]
+    if old >= 0:
+        for i in range(qn[old]):
+            x = qx[old, i]
+            y = qy[old, i]
+            if (x - x0) ** 2 + (y - y0) ** 2 <= r2:
+                if n >= cap:
+                    return -1
+                outx[n] = x
+                outy[n] = y
+                n += 1
+    for j in range(nsamp):
+        a = 2.0 * math.pi * j / nsamp
+        x = x0 + r * math.cos(a)
+        y = y0 + r * math.sin(a)
+        if _inside_all(x, y, px, py, members, m, r2):
+            if n >= cap:
+                return -1
+            outx[n] = x
+            outy[n] = y
+            n += 1
+    for q in range(m):
+        s = members[q]
+        vx = px[s] - x0
+        vy = py[s] - y0
+        d = math.hypot(vx, vy)
+        if d <= 0.0 or d > 2.0 * r:
+            continue
+        h = math.sqrt(max(r * r - 0.25 * d * d, 0.0)) / d
+        mx = x0 + 0.5 * vx
+        my = y0 + 0.5 * vy
+        for sg in (-1.0, 1.0):
+            x = mx - sg * vy * h
+            y = my + sg * vx * h
+            if _inside_all(x, y, px, py, members, m, r2):
+                if n >= cap:
+                    return -1
+                outx[n] = x
+                outy[n] = y
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def _can_separate(qx, qy, a, na, b, nb, dmin, slack):
+    """Whether two points of the regions with boundary points ``a`` and ``b`` can be
+    ``dmin`` apart: the largest distance of their boundary points, plus ``slack`` for the
+    arcs between samples, reaches ``dmin`` (an upper bound of the regions' largest distance,
+    so False is proved)."""
+    # a cheap witness first: a point of region b (its first boundary point) far enough
+    bx0 = qx[b, 0]
+    by0 = qy[b, 0]
+    d2 = dmin * dmin
+    for i in range(na):
+        if (qx[a, i] - bx0) ** 2 + (qy[a, i] - by0) ** 2 >= d2:
+            return True
+    lim = (dmin - slack) ** 2
+    for i in range(na):
+        x = qx[a, i]
+        y = qy[a, i]
+        for j in range(nb):
+            if (x - qx[b, j]) ** 2 + (y - qy[b, j]) ** 2 >= lim:
+                return True
+    return False
+
+
+@njit(cache=True)
+def _separated_partition(px, py, k, r, dmin, nsamp, node_limit, assign, rx, ry, rn):
+    """Depth-first search for a split of the points into at most ``k`` groups, each with a
+    point within ``r`` of all its members (a centre), every two groups' centre regions
+    allowing centres ``dmin`` apart.  Returns 0: none exists (proved), 1: one found (in
+    ``assign``; the boundary points of group g's centre region in ``rx[g, :rn[g]]``,
+    ``ry``), 2: the node limit was reached."""
+    n = px.shape[0]
+    maxq = rx.shape[1]
+    qx = np.empty((n, maxq))
+    qy = np.empty((n, maxq))
+    qn = np.zeros(n, dtype=np.int64)
+    slot = np.full(k, -1, dtype=np.int64)      # the slot holding each group's region
+    prev = np.full(n, -1, dtype=np.int64)      # the group's slot before point t joined it
+    opt = np.full(n + 1, -1, dtype=np.int64)
+    ngroups = np.zeros(n + 1, dtype=np.int64)
+    members = np.empty(n, dtype=np.int64)
+    slack = 2.0 * r * (1.0 - math.cos(math.pi / nsamp))
+    nodes = 0
+    t = 0
+    while True:
+        if t == n:
+            for g in range(ngroups[n]):
+                rn[g] = qn[slot[g]]
+                rx[g, : rn[g]] = qx[slot[g], : rn[g]]
+                ry[g, : rn[g]] = qy[slot[g], : rn[g]]
+            return 1
+        o = opt[t] + 1
+        top = min(ngroups[t] + 1, k)
+        placed = False
+        while o < top:
+            nodes += 1
+            if nodes > node_limit:
+                return 2
+            m = 0
+            for u in range(t):
+                if assign[u] == o:
+                    members[m] = u
+                    m += 1
+            old = slot[o] if o < ngroups[t] else -1
+            cnt = _region_points(t, px, py, members, m, qx, qy, qn, old, r, nsamp,
+                                 qx[t], qy[t])
+            if cnt < 0:
+                return 2  # (not expected: the points are distinct)
+            ok = cnt > 0
+            if ok:
+                qn[t] = cnt
+                for g in range(ngroups[t]):
+                    if g != o and not _can_separate(qx, qy, t, cnt, slot[g], qn[slot[g]],
+                                                    dmin, slack):
+                        ok = False
+                        break
+            if ok:
+                placed = True
+                break
+            o += 1
+        if placed:
+            opt[t] = o
+            prev[t] = slot[o]
+            slot[o] = t
+            assign[t] = o
+            ngroups[t + 1] = max(ngroups[t], o + 1)
+            t += 1
+            opt[t] = -1
+        else:
+            opt[t] = -1
+            t -= 1
+            if t < 0:
+                return 0
+            slot[opt[t]] = prev[t]
+            assign[t] = -1
+
+
+def split_separated(points: np.ndarray, k: int, radius: float, dmin: float
+                    ) -> tuple[int, np.ndarray, list[np.ndarray]]:
+    """A split of ``points`` into at most ``k`` groups that circles of radius R with centres
+    ``dmin`` apart may cover, group by group (:func:`_separated_partition`).
+
+    Returns (0: none exists, proved; 1: found; 2: the search's node limit was reached,
+    ``SEP_NODE_LIMIT``), the group of each point (-1 unless found), and when found the
+    boundary points of each group's centre region.
+    """
+    n = len(points)
+    assign = np.full(n, -1, dtype=np.int64)
+    maxq = 2 * SEP_SAMPLES + 4 * n + 16
+    rx, ry = np.empty((k, maxq)), np.empty((k, maxq))
+    rn = np.zeros(k, dtype=np.int64)
+    status = _separated_partition(np.ascontiguousarray(points[:, 0], dtype=np.float64),
+                                  np.ascontiguousarray(points[:, 1], dtype=np.float64), int(k),
+                                  float(radius), float(dmin), SEP_SAMPLES, SEP_NODE_LIMIT,
+                                  assign, rx, ry, rn)
+    regions = ([np.c_[rx[g, : rn[g]], ry[g, : rn[g]]] for g in range(int(assign.max()) + 1)]
+               if status == 1 else [])
+    return int(status), assign, regions
+
+
+def separated_infeasible(defect: Polygon, radius: float, k: int, dmin: float, *,
+                         pool: np.ndarray | None = None, rounds: int | None = None
+                         ) -> tuple[bool, np.ndarray, np.ndarray | None]:
+    """Whether no ``k`` circles of radius R with centres at least ``dmin`` apart (the overlap
+    limit of (3.1b)) cover the defect, proved on a finite set of its points.
+
+    A relaxation, so a proof for the (3.1b) problem: fewer than ``k`` such circles do not
+    cover the points either (extra circles can go far away), and the solid-wood and panel
+    constraints only remove coverings.  Any such covering of a point set P splits P into at
+    most ``k`` groups (the points nearest each centre) whose centre regions F (the
+    intersection of the disks of radius R about a group's points) are non-empty and, pair by
+    pair, hold points ``dmin`` apart.  A depth-first search over the splits
+    (:func:`_separated_partition`; groups opened in order, a group's region kept as its
+    boundary points, the largest distance of two regions bounded from above) that finds none
+    proves the count.  A split it finds suggests the points to add: the defect's points
+    farthest from centres of its groups (centres in the groups' regions, spread apart);
+    ``rounds`` times (default ``SEP_ROUNDS``), from farthest-point samples of the defect's
+    points, one per ``SEP_SPACING`` R of its boundary.
+
+    Why it is strong under the lattice's limit (sqrt(3) R, the default): a Voronoi vertex
+    of the centres that a covering covers is within R of its three centres, so their
+    triangle, all sides at least sqrt(3) R, has a circumradius at most R: it is the
+    equilateral triangle of side sqrt(3) R.  A covering is a rigid piece of the lattice
+    wherever three circles meet inside the defect, and only its boundary leaves freedom.
+    Where a count below the lattice's misses by a small margin (the best such circles
+    need a radius within a few per cent of R), the rounds end before a proof.
+
+    Returns (proved, the points P of the last round, the centres of its last split or
+    None: they cover P, each group's centre in its region, spread as far apart as the
+    regions let them, a start for the search).
+    """
+    if pool is None:
+        pool = defect_points(defect, radius)
+    # a covering with radius R + COVER_TOL of placement's check counts: prove for slightly
+    # larger circles and slightly closer centres
+    r = radius * (1.0 + 1e-7) + 1e-9
+    dm = dmin * (1.0 - 1e-7)
+    m0 = max(2 * k + 2, math.ceil(defect.exterior.length / (SEP_SPACING * radius)))
+    pts = farthest_points(pool, min(len(pool), m0))
+    frame = _frame(defect, radius)
+    c = None
+    for _ in range(SEP_ROUNDS if rounds is None else rounds):
+        status, assign, regions = split_separated(pts, k, r, dm)
+        if status == 0:
+            return True, pts, None
+        if status == 2:
+            return False, pts, c
+        # centres in the groups' regions (so they cover P) as far apart as the regions let
+        # them be; the points of the defect they leave farthest (the vertices of their
+        # Voronoi cells, exactly) join P
+        c = _spread_centres(regions)
+        far = _new_points(_uncovered_vertices(c, defect, frame, radius, 2), pts)
+        if not len(far):
+            return False, pts, c  # these centres cover the defect: no proof
+        # (first: the points that refuted the last split prune the search earliest)
+        pts = np.concatenate([far, pts])
+    return False, pts, c
+
+
+def _spread_centres(regions: list[np.ndarray], sweeps: int = 4) -> np.ndarray:
+    """One boundary point of each region, chosen so that the closest two are far apart:
+    every sweep moves each group's centre to its region's point farthest from the others."""
+    c = np.array([q.mean(axis=0) for q in regions])
+    if len(c) < 2:
+        return c
+    for _ in range(sweeps):
+        for g, q in enumerate(regions):
+            others = np.delete(c, g, axis=0)
+            d = np.sqrt(((q[:, None, :] - others[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+            c[g] = q[int(np.argmax(d))]
+    return c
+
+
+def _new_points(q: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """The points of ``q`` that are not already in ``pts``."""
+    return q[~(q[:, None, :] == pts[None, :, :]).all(axis=2).any(axis=1)]
 
 
 # ----------------------------------------------------------------------------------------
@@ -341,6 +634,118 @@ def kcentre_descent(points: np.ndarray, c: np.ndarray, iterations: int
     return c, rho
 
 
+#: Passes of :func:`push_apart` over all pairs, at most (it stops at the first pass that
+#: moves nothing).
+PUSH_PASSES = 64
+
+
+@njit(cache=True)
+def _push_nb(c, dmin, passes):
+    """Pairs closer than ``dmin`` moved apart symmetrically along their line, pass after pass
+    over all pairs until none is closer (or ``passes`` are done); ``c`` is changed in place."""
+    k = c.shape[0]
+    for _ in range(passes):
+        moved = False
+        for i in range(k):
+            for j in range(i + 1, k):
+                vx = c[j, 0] - c[i, 0]
+                vy = c[j, 1] - c[i, 1]
+                dist = math.hypot(vx, vy)
+                if dist < dmin:
+                    if dist > 0:
+                        ux = vx / dist
+                        uy = vy / dist
+                    else:
+                        ux = 1.0
+                        uy = 0.0
+                    push = 0.5 * (dmin - dist) * (1 + 1e-9) + 1e-12
+                    c[i, 0] -= push * ux
+                    c[i, 1] -= push * uy
+                    c[j, 0] += push * ux
+                    c[j, 1] += push * uy
+                    moved = True
+        if not moved:
+            break
+    return c
+
+
+def push_apart(c: np.ndarray, dmin: float) -> np.ndarray:
+    """The centres ``c`` with every pair at least ``dmin`` apart where the projection gets
+    there: pairs closer than ``dmin`` are moved apart symmetrically, pass after pass until
+    none is (at most ``PUSH_PASSES``).  A single pass, or a few, as the lattice refinement
+    uses, may leave a chain of three or more centres too close."""
+    return _push_nb(np.array(c, dtype=np.float64).reshape(-1, 2), float(dmin), PUSH_PASSES)
+
+
+@njit(cache=True)
+def _separated_descent_nb(px, py, c, iterations, dmin, passes):
+    """The compiled :func:`separated_descent` with :func:`push_apart`'s projection."""
+    n = px.shape[0]
+    k = c.shape[0]
+    c = _push_nb(c.copy(), dmin, passes)
+    best_c = c.copy()
+    best_rho = np.inf
+    a = np.empty(n, dtype=np.int64)
+    prev = np.full(n, -1, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    starts = np.empty(k + 1, dtype=np.int64)
+    sx = np.empty(n)
+    sy = np.empty(n)
+    out = np.empty((k, 2))
+    d2min = 0.0
+    for it in range(iterations):
+        d2max = 0.0
+        for i in range(n):
+            bj = 0
+            bd = np.inf
+            for j in range(k):
+                d2 = (px[i] - c[j, 0]) ** 2 + (py[i] - c[j, 1]) ** 2
+                if d2 < bd:
+                    bd = d2
+                    bj = j
+            a[i] = bj
+            if bd > d2max:
+                d2max = bd
+        rho = math.sqrt(d2max)
+        sep = True
+        d2min = dmin * (1.0 - 1e-9)
+        for i in range(k):
+            for j in range(i + 1, k):
+                if math.hypot(c[j, 0] - c[i, 0], c[j, 1] - c[i, 1]) < d2min:
+                    sep = False
+        if rho < best_rho and sep:
+            best_rho = rho
+            best_c[:, :] = c
+        same = it > 0
+        if same:
+            for i in range(n):
+                if a[i] != prev[i]:
+                    same = False
+                    break
+        if same:
+            break
+        prev[:] = a
+        # every centre to the minimum enclosing circle of its points (stable order)
+        m = 0
+        for j in range(k):
+            starts[j] = m
+            for i in range(n):
+                if a[i] == j:
+                    order[m] = i
+                    m += 1
+        starts[k] = m
+        for q in range(n):
+            sx[q] = px[order[q]]
+            sy[q] = py[order[q]]
+        _k.min_enclosing_circles(sx, sy, starts, out)
+        for j in range(k):
+            if not np.isnan(out[j, 0]):
+                c[j, 0] = out[j, 0]
+                c[j, 1] = out[j, 1]
+        c = _push_nb(c, dmin, passes)
+    return best_c, best_rho
+
+
 def separated_descent(points: np.ndarray, c: np.ndarray, iterations: int, dmin: float, push
                       ) -> tuple[np.ndarray, float]:
     """:func:`kcentre_descent` projected onto the overlap limit: after every step the pairs
@@ -352,9 +757,13 @@ def separated_descent(points: np.ndarray, c: np.ndarray, iterations: int, dmin: 
     mostly has neighbours closer than ``dmin``; pushed apart, it no longer covers.  This
     radius, not the unconstrained one, says whether a start is worth the exact polish.
     """
-    c = push(np.asarray(c, dtype=float), dmin)
     px = np.ascontiguousarray(points[:, 0])
     py = np.ascontiguousarray(points[:, 1])
+    if push is push_apart:
+        c0 = np.array(c, dtype=np.float64).reshape(-1, 2)
+        bc, br = _separated_descent_nb(px, py, c0, iterations, float(dmin), PUSH_PASSES)
+        return bc, float(br)
+    c = push(np.asarray(c, dtype=float), dmin)
     best_c, best_rho = c, math.inf
     prev = None
     for _ in range(iterations):
@@ -438,8 +847,12 @@ def find_cover(defect: Polygon, radius: float, k: int, starts: list[np.ndarray],
     found.sort(key=lambda t: t[0])
     best_rho = found[0][0] if found else math.inf
     frame = _frame(defect, radius)
+    # Only starts that leave the defect's points within POLISH_REACH of their centres are
+    # polished: the polish (the exact cells) mostly raises that radius, and none of those it
+    # brought below R in bench_placement's generated defects (default and 0.3 overlap
+    # limits) started above 1.01 R.
     for rho, c in found[:3]:
-        if rho > radius * 1.03:
+        if rho > radius * (POLISH_REACH if sep else 1.03):
             break
         if deadline is None or time.perf_counter() < deadline:
             # the exact minimax polish on the Voronoi cells
@@ -514,9 +927,27 @@ def exact_cover(
         return ExactResult(None, lb, 0, False)
     rng = np.random.default_rng(seed)
     pool = defect_points(defect, radius)
-    pts = farthest_points(pool, max(8, 3 * incumbent))
     milp_starts: list[np.ndarray] = []
     rounds = 0
+    sep = separate and dmin > 0
+    if sep:
+        # Under the overlap limit the bound is the separated one (the set-covering bound
+        # below ignores the limit, so it mostly stays below the lattice's count): one patch
+        # fewer than the incumbent refuted on points of the defect proves it optimal; else
+        # one patch fewer than that, on the same points, gives the bound; else the
+        # set-covering rounds below do.
+        proved, _, witness = separated_infeasible(defect, radius, incumbent - 1, dmin,
+                                                        pool=pool)
+        if proved:
+            return ExactResult(None, incumbent, 0, False)
+        if witness is not None and len(witness) == incumbent - 1:
+            milp_starts.append(witness)
+        if incumbent - 2 >= lb and separated_infeasible(defect, radius, incumbent - 2, dmin,
+                                                        pool=pool)[0]:
+            lb = incumbent - 1
+        if lb >= incumbent - 1:
+            bound_rounds = 0  # (on any points the separated bound is at least as high)
+    pts = farthest_points(pool, max(8, 3 * incumbent))
 
     def bound(pts: np.ndarray) -> None:
         nonlocal lb, rounds
@@ -555,7 +986,7 @@ def exact_cover(
     # limit with ``separate`` the bound is the unconstrained one, mostly below what the limit
     # allows: the search starts at one fewer than the incumbent (and goes down from a
     # covering it finds, below).
-    k = best_n - 1 if separate and dmin > 0 else lb
+    k = best_n - 1 if sep else lb
     while k < best_n:
         starts = [m for m in milp_starts if len(m) == k]
         if incumbent_centres is not None and len(incumbent_centres) == k + 1:

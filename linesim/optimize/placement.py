@@ -126,9 +126,11 @@ class Placement:
     solid_fractions : (count,) float array
         Fraction of each patch's area on solid wood (3.1b).
     lower_bound : int
-        Proved minimum number of circles of radius R that cover the defect, under any
-        constraints (``"exact"``; 0 when not computed).  ``count == lower_bound`` proves the
-        placement optimal (:attr:`optimal`).
+        Proved: no placement with fewer patches meets (3.1b) (``"exact"`` and the rescue;
+        0 when not computed).  Under the overlap limit it accounts for the limit (the
+        separated bound of :mod:`linesim.optimize.exact`), so it may exceed the
+        unconstrained optimum.  ``count == lower_bound`` proves the placement optimal
+        (:attr:`optimal`).
     """
 
     centers: np.ndarray
@@ -980,7 +982,7 @@ def _rescue(defect: Polygon, outline: Polygon, cfg: PlacementConfig, inc: Placem
     that stays unpatchable names the constraint that failed: ``max_patches`` (with the
     proved bound), ``min_solid_fraction``, or the one the exact search's coverings broke.
     """
-    import linesim.optimize.exact  # noqa: F401  (scipy, loaded before the budget starts)
+    import linesim.optimize.exact  # noqa: F401  (loaded before the budget starts)
 
     # bounded by work (rescue_starts), so the same on every machine; by the clock only
     # within a given time_budget (what the lattice search left of it)
@@ -1037,7 +1039,7 @@ def _place_exact(defect: Polygon, outline: Polygon, cfg: PlacementConfig, t0: fl
     incumbent, then the set-covering search of :mod:`linesim.optimize.exact` for fewer
     patches, with its lower bound."""
     t_import = time.perf_counter()
-    import linesim.optimize.exact  # noqa: F401  (scipy, loaded at the first use)
+    import linesim.optimize.exact  # noqa: F401  (loaded at the first use)
 
     t0 += time.perf_counter() - t_import  # the import is not the defect's time
     # bounded by work (exact_rounds, exact_starts, exact_improve), so the same on every
@@ -1072,13 +1074,16 @@ def _search_all_centres(
     """:func:`linesim.optimize.exact.exact_cover` for fewer than ``target`` patches under the
     overlap limit of (3.1b); returns (the placement it found or None, the proved lower bound,
     whether a time budget stopped it)."""
-    from linesim.optimize.exact import exact_cover
+    from linesim.optimize.exact import exact_cover, push_apart
 
     r = cfg.radius
     dmin = _min_distance(cfg) if cfg.max_overlap_fraction < 1.0 else 0.0
+    # the exact method projects onto the overlap limit until it holds; the rescue keeps the
+    # lattice refinement's few passes (its placements stay as they were)
+    push = (push_apart if separate else _push_apart) if dmin > 0 else None
     res = exact_cover(
         defect, r, target, accept, incumbent_centres=incumbent_centres,
-        dmin=dmin, push=_push_apart if dmin > 0 else None, deadline=deadline,
+        dmin=dmin, push=push, deadline=deadline,
         random_starts=cfg.exact_starts if random_starts is None else random_starts,
         bound_rounds=bound_rounds, improve_rounds=improve_rounds, separate=separate,
     )
