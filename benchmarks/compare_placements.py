@@ -3,10 +3,12 @@
 Speed work on the placement (3.1) must not move a single patch: this script places every
 defect (after the sanity check, 3.1.4) of ``--panels`` seeded generated panels under the
 default constraints and two other settings, and builds both sides' processing programs
-under the default configuration, and writes a digest of every result's exact bytes
-(centres, count, pose, flags, reason, solid fractions; the program's JSON without its
-planning wall time) to a file (``--write``) or checks them against one written by another
-tree (``--check``).  Run the writer with the other version on ``PYTHONPATH``:
+under the default configuration, generates two streams of a shift's panels (the generator,
+2.4), and writes a digest of every result's exact bytes (centres, count, pose, flags,
+reason, solid fractions; the program's JSON without its planning wall time; each panel's
+fingerprint and the generator's state at the end) to a file (``--write``) or checks them
+against one written by another tree (``--check``).  Run the writer with the other version
+on ``PYTHONPATH``:
 
     PYTHONPATH=/tmp/main python /tmp/main/benchmarks/compare_placements.py --write ref.json
     PYTHONPATH=$PWD python benchmarks/compare_placements.py --check ref.json
@@ -26,6 +28,7 @@ import numpy as np
 
 from linesim.optimize import build_program, place_patches, sanity_check
 from linesim.panels import generate_panels
+from linesim.panels.stock import panel_fingerprint
 
 #: The constraint settings: the defaults, a stricter solid-wood share with a smaller count
 #: limit, and the overlap allowance that takes the general (non-lattice) paths.
@@ -34,6 +37,10 @@ SETTINGS: dict[str, dict[str, object]] = {
     "solid0.2_max5": {"min_solid_fraction": 0.2, "max_patches": 5},
     "overlap0.3_off_panel": {"max_overlap_fraction": 0.3, "centers_on_panel": False},
 }
+
+
+#: Panels of each generated stream whose fingerprints are compared (about a shift's).
+GENERATED = 2500
 
 
 def _digest(p) -> str:
@@ -66,6 +73,14 @@ def results(n_panels: int, seed: int) -> tuple[dict[str, str], dict[str, float]]
             text = json.dumps(data, sort_keys=True)
             out[f"program/{p.id}/{side}"] = hashlib.sha256(text.encode()).hexdigest()
     secs["programs"] = time.process_time() - t0
+    # the generator itself: every panel of a longer stream, and the generator's state after it
+    t0 = time.process_time()
+    for s in (seed, 5):
+        rng = np.random.default_rng(s)
+        for p in generate_panels(GENERATED, rng):
+            out[f"panel/{s}/{p.id}"] = panel_fingerprint(p).hex()
+        out[f"panel/{s}/state"] = hashlib.sha256(repr(rng.bit_generator.state).encode()).hexdigest()
+    secs["panels"] = time.process_time() - t0
     return out, secs
 
 
@@ -78,8 +93,10 @@ def main() -> None:
     g.add_argument("--check", metavar="FILE")
     args = ap.parse_args()
     got, secs = results(args.panels, args.seed)
-    n_place = sum(not k.startswith("program/") for k in got)
-    print(f"{n_place} placements, {len(got) - n_place} programs of {args.panels} panels "
+    n_place = sum(not k.startswith(("program/", "panel/")) for k in got)
+    n_prog = sum(k.startswith("program/") for k in got)
+    print(f"{n_place} placements, {n_prog} programs of {args.panels} panels, "
+          f"{len(got) - n_place - n_prog - 2} generated panels "
           f"(seed {args.seed}); CPU " + ", ".join(f"{k} {v:.1f} s" for k, v in secs.items()))
     if args.write:
         with open(args.write, "w") as f:

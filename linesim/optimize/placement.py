@@ -375,6 +375,32 @@ def _covers(centers: np.ndarray, defect: Polygon, radius: float, phase: float) -
     return bool(shapely.covers(shapely.union_all(polys), defect))
 
 
+class _Coverage:
+    """:func:`_covers` for one defect, each answer kept by its centres, radius and phase: a
+    placement's final check is mostly the one its refinement, dropping or rescue made last
+    (the same polygons in the same order, so the same union and the same answer)."""
+
+    def __init__(self, defect: Polygon) -> None:
+        self.defect = defect
+        self._known: dict[tuple[bytes, float, float], bool] = {}
+
+    @staticmethod
+    def _key(centers: np.ndarray, radius: float, phase: float) -> tuple[bytes, float, float]:
+        c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+        return c.tobytes(), float(radius), float(phase)
+
+    def __call__(self, centers: np.ndarray, radius: float, phase: float) -> bool:
+        key = self._key(centers, radius, phase)
+        ok = self._known.get(key)
+        if ok is None:
+            ok = self._known[key] = _covers(centers, self.defect, radius, phase)
+        return ok
+
+    def remember(self, centers: np.ndarray, radius: float, phase: float, ok: bool) -> None:
+        """Keep an answer found another way (``shapely.covers`` of the same union)."""
+        self._known[self._key(centers, radius, phase)] = ok
+
+
 # ----------------------------------------------------------------------------------------
 # The lattice search (Algorithm 1)
 
@@ -496,8 +522,10 @@ def lattice_centers(
 
 
 def _pose_index(flat_index: int, shape: tuple[int, ...]) -> tuple[int, int, int]:
-    """The pose (i_phi, i_y, i_x) of a flat index into the pose grid of ``shape``."""
-    i, iy, k = (int(a) for a in np.unravel_index(flat_index, shape))
+    """The pose (i_phi, i_y, i_x) of a flat index into the pose grid of ``shape`` (C order,
+    as ``np.unravel_index``, by integer division: a tenth of its time)."""
+    rest, k = divmod(int(flat_index), shape[2])
+    i, iy = divmod(rest, shape[1])
     return i, iy, k
 
 
@@ -609,9 +637,12 @@ def _best_lattice(
 
 def _drop_redundant(
     centers: np.ndarray, defect: Polygon, radius: float, phase: float,
-    witnesses: np.ndarray | None = None,
+    witnesses: np.ndarray | None = None, coverage: _Coverage | None = None,
 ) -> np.ndarray:
-    """Greedily drop circles whose removal leaves the defect covered (least useful first)."""
+    """Greedily drop circles whose removal leaves the defect covered (least useful first).
+
+    When one was dropped, ``coverage`` keeps that the circles returned cover the defect (the
+    last union that covered it is theirs)."""
     c = centers.copy()
     if len(c) <= 1:
         return c
@@ -627,13 +658,17 @@ def _drop_redundant(
     far = np.hypot(*(witnesses[:, None, :] - c[None, :, :]).transpose(2, 0, 1)) > (
         (radius + COVER_TOL) * (1 + 1e-9) + 1e-9
     )
+    dropped = False
     for i in np.argsort(unique, kind="stable"):
         keep[i] = False
         if keep.any() and not far[:, keep].all(axis=1).any() and shapely.covers(
             shapely.union_all(circles[keep]), defect
         ):
+            dropped = True
             continue
         keep[i] = True
+    if dropped and coverage is not None:
+        coverage.remember(c[keep], radius, phase, True)
     return c[keep]
 
 
@@ -702,6 +737,7 @@ def _refine(
     defect: Polygon,
     cfg: PlacementConfig,
     points: np.ndarray,
+    coverage: _Coverage | None = None,
 ) -> np.ndarray | None:
     """Continuous local refinement: move the centres to cover the defect.
 
@@ -712,6 +748,7 @@ def _refine(
     circles cover the defect exactly (shapely), else None.
     """
     r = cfg.radius
+    covers = coverage or _Coverage(defect)
     dmin = _min_distance(cfg)
     c = _push_apart(centers, dmin)
     # each iteration's assignment and one-centres compiled (``_placement_kernels.
@@ -725,7 +762,7 @@ def _refine(
     while it < cfg.refine_iterations:
         status = _k.refine_assign(px, py, c, one, prev_a, state, r)
         if status == _k.REFINE_CHECK:
-            if _covers(c, defect, r, 0.0):
+            if covers(c, r, 0.0):
                 return c
             continue
         if status == _k.REFINE_LOST:
@@ -735,7 +772,7 @@ def _refine(
         if np.abs(new - c).max() < 1e-6:
             break
         c = new
-    return c if _covers(c, defect, r, 0.0) else None
+    return c if covers(c, r, 0.0) else None
 
 
 # ----------------------------------------------------------------------------------------
@@ -813,6 +850,7 @@ def place_patches(
     deadline = None if cfg.time_budget is None else t0 + cfg.time_budget
     r = cfg.radius
     wood = _WoodArea(defect, outline)
+    coverage = _Coverage(defect)
 
     if cfg.method == "exact":
         return _place_exact(defect, outline, cfg, t0, wood)
@@ -849,7 +887,7 @@ def place_patches(
                 stopped = True
                 break
             ph = -idx[0] * cfg.step_phi
-            c = _drop_redundant(_pose_centers(s, cfg, idx), defect, r, ph)
+            c = _drop_redundant(_pose_centers(s, cfg, idx), defect, r, ph, coverage=coverage)
             if len(c) < len(centers):
                 ok, _, sol = check_constraints(c, defect, outline, cfg, phase=ph, wood=wood)
                 if ok:
@@ -870,7 +908,7 @@ def place_patches(
             for i in np.argsort(useful, kind="stable")[: cfg.refine_starts]:
                 if deadline is not None and time.perf_counter() > deadline:
                     break
-                cand = _refine(np.delete(centers, i, axis=0), defect, cfg, points)
+                cand = _refine(np.delete(centers, i, axis=0), defect, cfg, points, coverage)
                 if cand is not None:
                     ok, _, sol = check_constraints(cand, defect, outline, cfg, wood=wood)
                     if ok:
@@ -882,7 +920,7 @@ def place_patches(
             phase = 0.0
             feasible, reason = True, None
 
-    covered = _covers(centers, defect, r, phase)
+    covered = coverage(centers, r, phase)
     if feasible and not covered:  # pragma: no cover - guarded by construction
         feasible, reason = False, "the patches do not provably cover the defect"
     out = Placement(
