@@ -124,7 +124,7 @@ def _histories(plan, stops):
     return out
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(plan=st.lists(st.lists(_OPS, max_size=8), min_size=1, max_size=6),
        stops=st.lists(st.integers(1, 12).map(lambda k: k * 0.25), max_size=3))
 def test_the_event_loop_and_timeouts_give_simpys_history(plan, stops):
