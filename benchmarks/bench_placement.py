@@ -137,8 +137,10 @@ def main() -> None:
         rescue_section(args.panels)
         return
     if args.exact:
-        place_patches(shapely.Point(1, 0.25).buffer(0.03), rectangle_outline(2.015, 0.515),
-                      method="exact")
+        # compile (or load) both paths first: with the limit (the separated bound) and without
+        for over in ({}, FREE):
+            place_patches(shapely.box(1.0, 0.2, 1.0 + 2.2 * R, 0.2 + 1.4 * R),
+                          rectangle_outline(2.015, 0.515), method="exact", **over)
         exact_section(args.panels)
         return
     rng = np.random.default_rng(2024)

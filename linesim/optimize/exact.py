@@ -495,7 +495,7 @@ def separated_infeasible(defect: Polygon, radius: float, k: int, dmin: float, *,
         # them be; the points of the defect they leave farthest (the vertices of their
         # Voronoi cells, exactly) join P
         c = _spread_centres(regions)
-        far = _new_points(_uncovered_vertices(c, defect, frame, radius, 2), pts)
+        far = _new_points(_uncovered_vertices(c, defect, frame, radius, 4), pts)[:2]
         if not len(far):
             return False, pts, c  # these centres cover the defect: no proof
         # (first: the points that refuted the last split prune the search earliest)
@@ -518,8 +518,11 @@ def _spread_centres(regions: list[np.ndarray], sweeps: int = 4) -> np.ndarray:
 
 
 def _new_points(q: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """The points of ``q`` that are not already in ``pts``."""
-    return q[~(q[:, None, :] == pts[None, :, :]).all(axis=2).any(axis=1)]
+    """The points of ``q`` that are not already in ``pts``, each once (in their order: a
+    vertex shared by two Voronoi cells comes once per cell)."""
+    q = q[~(q[:, None, :] == pts[None, :, :]).all(axis=2).any(axis=1)]
+    _, first = np.unique(q, axis=0, return_index=True)
+    return q[np.sort(first)]
 
 
 # ----------------------------------------------------------------------------------------
@@ -1002,7 +1005,9 @@ def exact_cover(
             break
         k = max(k + 1, math.floor(k * (rho / radius) ** 2 * 0.97)) if np.isfinite(rho) else k + 1
     # Try one fewer again from more starts (the found covering without one of its centres
-    # among them), ``improve_rounds`` times.
+    # among them), ``improve_rounds`` times, unless an attempt's best start stays above
+    # 1.03 R from the defect's points (too far for the polish: none of the published
+    # coverings' attempts after such a one succeeded, bench_placement).
     tries = 0
     while best is not None and best_n - 1 >= lb and tries < improve_rounds:
         if deadline is not None and time.perf_counter() > deadline:
@@ -1010,11 +1015,13 @@ def exact_cover(
         tries += 1
         starts = [np.delete(best, i, axis=0)
                   for i in np.argsort(_cell_sizes(best, defect, radius))[:3]]
-        found, _ = find_cover(defect, radius, best_n - 1, starts, accept, dmin=dmin,
-                              push=push, deadline=deadline, n_random=3 * random_starts,
-                              rng=rng, points=pool, separate=separate)
+        found, rho = find_cover(defect, radius, best_n - 1, starts, accept, dmin=dmin,
+                                push=push, deadline=deadline, n_random=3 * random_starts,
+                                rng=rng, points=pool, separate=separate)
         if found is not None:
             best, best_n = found, best_n - 1
+        elif rho > radius * 1.03:
+            break
     stopped = lb < best_n and deadline is not None and time.perf_counter() > deadline
     return ExactResult(best, lb, rounds, stopped)
 
