@@ -302,17 +302,31 @@ def test_exact_is_bounded_by_work_not_by_the_clock(monkeypatch):
     assert capped.feasible and capped.count >= fast.count
 
 
+def _dmin() -> float:
+    from linesim.optimize.placement import _min_distance_of
+
+    return _min_distance_of(R, PlacementConfig().max_overlap_fraction)
+
+
+def _rotated_box_points(rng: np.random.Generator) -> np.ndarray:
+    """The points the exact method draws from (boundary and interior) of a random box of
+    1-4 R by 1-3 R, rotated."""
+    from linesim.optimize.exact import defect_points
+
+    d = shapely.affinity.rotate(shapely.box(1.0, 0.2, 1.0 + rng.uniform(1, 4) * R,
+                                            0.2 + rng.uniform(1, 3) * R), rng.uniform(0, 180))
+    return defect_points(d, R)
+
+
 @settings(max_examples=20, deadline=None)
 @given(st.integers(0, 10_000), st.integers(2, 6))
 def test_separated_descent_keeps_the_overlap_limit_and_reports_its_radius(seed, k):
-    from linesim.optimize.exact import defect_points, separated_descent
-    from linesim.optimize.placement import _min_distance_of, _push_apart
+    from linesim.optimize.exact import separated_descent
+    from linesim.optimize.placement import _push_apart
 
     rng = np.random.default_rng(seed)
-    d = shapely.affinity.rotate(shapely.box(1.0, 0.2, 1.0 + rng.uniform(1, 4) * R,
-                                            0.2 + rng.uniform(1, 3) * R), rng.uniform(0, 180))
-    pts = defect_points(d, R)
-    dmin = _min_distance_of(R, PlacementConfig().max_overlap_fraction)
+    pts = _rotated_box_points(rng)
+    dmin = _dmin()
     c, rho = separated_descent(pts, pts[rng.choice(len(pts), k)], 40, dmin, _push_apart)
     assert c.shape == (k, 2)
     if not math.isfinite(rho):  # no iterate met the limit: nothing claimed
@@ -325,12 +339,6 @@ def test_separated_descent_keeps_the_overlap_limit_and_reports_its_radius(seed, 
 
 # ----------------------------------------------------------------------------------------
 # The lower bound under the overlap limit (centres at least dmin apart)
-
-def _dmin() -> float:
-    from linesim.optimize.placement import _min_distance_of
-
-    return _min_distance_of(R, PlacementConfig().max_overlap_fraction)
-
 
 def _disc_region(points: np.ndarray, radius: float, circumscribed: bool) -> Polygon:
     """The centres within ``radius`` of every point, as a shapely polygon: the disks are
@@ -438,17 +446,15 @@ def test_push_apart_reaches_the_minimum_distance():
 def test_compiled_separated_descent_is_the_python_iteration(seed, k):
     # The compiled descent (push_apart) against the same iteration in numpy with the same
     # projection passed as an ordinary function.
-    from linesim.optimize.exact import defect_points, push_apart, separated_descent
+    from linesim.optimize.exact import push_apart, separated_descent
 
     rng = np.random.default_rng(seed)
-    d = shapely.affinity.rotate(shapely.box(1.0, 0.2, 1.0 + rng.uniform(1, 4) * R,
-                                            0.2 + rng.uniform(1, 3) * R), rng.uniform(0, 180))
-    pts = defect_points(d, R)
+    pts = _rotated_box_points(rng)
     dmin = _dmin()
     c0 = pts[rng.choice(len(pts), k)]
     c1, rho1 = separated_descent(pts, c0, 40, dmin, push_apart)
     c2, rho2 = separated_descent(pts, c0, 40, dmin, lambda c, m: push_apart(c, m))
-    assert rho1 == pytest.approx(rho2, rel=1e-9, abs=0) or rho1 == rho2
+    assert rho1 == pytest.approx(rho2, rel=1e-9)
     if math.isfinite(rho1):
         np.testing.assert_allclose(c1, c2, rtol=0, atol=1e-12)
 

@@ -272,6 +272,16 @@ def _inside_all(x, y, px, py, members, m, r2):
 
 
 @njit(cache=True)
+def _append(outx, outy, n, x, y):
+    """(x, y) written at index n; returns n + 1, or -1 when the arrays are full."""
+    if n >= outx.shape[0]:
+        return -1
+    outx[n] = x
+    outy[n] = y
+    return n + 1
+
+
+@njit(cache=True)
 def _region_points(t, px, py, members, m, qx, qy, qn, old, r, nsamp, outx, outy):
     """Boundary points of F(S + {t}) (F(S): the intersection of the disks of radius r about
     the points ``members[:m]`` of S, given by its boundary points ``old``): the points of
@@ -279,7 +289,6 @@ def _region_points(t, px, py, members, m, qx, qy, qn, old, r, nsamp, outx, outy)
     intersections of t's circle with the circles of S inside every disk.  Returns their
     number (0: F(S + {t}) is empty; -1: more than ``outx`` holds)."""
     r2 = r * r * (1.0 + 1e-9)
-    cap = outx.shape[0]
     n = 0
     x0 = px[t]
     y0 = py[t]
@@ -288,21 +297,17 @@ def _region_points(t, px, py, members, m, qx, qy, qn, old, r, nsamp, outx, outy)
             x = qx[old, i]
             y = qy[old, i]
             if (x - x0) ** 2 + (y - y0) ** 2 <= r2:
-                if n >= cap:
+                n = _append(outx, outy, n, x, y)
+                if n < 0:
                     return -1
-                outx[n] = x
-                outy[n] = y
-                n += 1
     for j in range(nsamp):
         a = 2.0 * math.pi * j / nsamp
         x = x0 + r * math.cos(a)
         y = y0 + r * math.sin(a)
         if _inside_all(x, y, px, py, members, m, r2):
-            if n >= cap:
+            n = _append(outx, outy, n, x, y)
+            if n < 0:
                 return -1
-            outx[n] = x
-            outy[n] = y
-            n += 1
     for q in range(m):
         s = members[q]
         vx = px[s] - x0
@@ -317,11 +322,9 @@ def _region_points(t, px, py, members, m, qx, qy, qn, old, r, nsamp, outx, outy)
             x = mx - sg * vy * h
             y = my + sg * vx * h
             if _inside_all(x, y, px, py, members, m, r2):
-                if n >= cap:
+                n = _append(outx, outy, n, x, y)
+                if n < 0:
                     return -1
-                outx[n] = x
-                outy[n] = y
-                n += 1
     return n
 
 
