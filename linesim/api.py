@@ -370,17 +370,34 @@ def _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_
     # and the report read them back a part at a time (memory does not grow with the horizon;
     # what each step frees goes back to the system: linesim.record.memory)
     writer = None if stage is None else ResultsWriter(stage.file(RESULTS_FILE))
+    worker = None
+    if writer is not None and _long_run(layout.horizon):  # (linesim.record.outputs)
+        from linesim.record.outputs import OutputsWorker
+
+        worker = OutputsWorker(report)
     try:
         with arrow_system_pool():
             return _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check,
-                                  report_cb, source, report, t_wall, writer)
+                                  report_cb, source, report, t_wall, writer, worker)
     finally:
+        if worker is not None:
+            worker.close()
         if writer is not None:
             writer.abort()  # unless finished
 
 
+def _long_run(horizon) -> bool:
+    """Whether a run makes its outputs in a worker process of their own (a horizon of at
+    least :data:`linesim.record.outputs.WORKER_HOURS`, or as many panels as it takes)."""
+    from linesim.record.outputs import WORKER_HOURS, WORKER_PANELS
+
+    if horizon.hours is not None:
+        return horizon.hours >= WORKER_HOURS
+    return horizon.panels is not None and horizon.panels >= WORKER_PANELS
+
+
 def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, report_cb,
-                   source, report, t_wall, writer) -> RunResult:
+                   source, report, t_wall, writer, worker=None) -> RunResult:
     from linesim.plant.plant import Plant
     from linesim.plant.repository import KnowledgeRepository
     from linesim.record import EventLog, compute_kpis
@@ -409,40 +426,70 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
              for side, f in st.facts.items()}
     tables["programs"] = _programs_table(
         {k: c for k, c in provider.ready.items() if k[0] in scanned}, facts)
-    store = None if writer is None else writer.source(tables)
-    kpis = compute_kpis(tables if store is None else store, end=plant.end,
-                        warmup=hz.warmup * 3600.0)
-    kpis["simulated_seconds"] = plant.end
+    run = {"simulated_seconds": plant.end, "wall_seconds": time.perf_counter() - t_wall,
+           "events": plant.env.processed,  # SimPy events processed (a run statistic)
+           "interrupted": interrupted, "program_cache_hits": provider.hits,
+           "programs_computed": provider.computed}
+    if writer is not None:  # (an output folder) the KPIs and the outputs from the store
+        return _outputs_of_store(writer, tables, stage, layout, source, report, repo_path,
+                                 run, t_wall, end=plant.end, warmup=hz.warmup * 3600.0,
+                                 worker=worker)
+    kpis = compute_kpis(tables, end=plant.end, warmup=hz.warmup * 3600.0)
+    kpis.update(run)
     kpis["wall_seconds"] = time.perf_counter() - t_wall
-    kpis["events"] = plant.env.processed  # SimPy events processed (a run statistic)
-    kpis["interrupted"] = interrupted
-    kpis["program_cache_hits"] = provider.hits
-    kpis["programs_computed"] = provider.computed
-    result = RunResult(kpis, tables, layout, None if stage is None else stage.out,
-                       interrupted=interrupted)
-    if stage is not None:
-        _write_outputs(result, stage, layout, source, layout.seed, layout.fidelity, report,
-                       repo_path=repo_path, status="interrupted" if interrupted else "complete",
-                       writer=writer)
+    return RunResult(kpis, tables, layout, interrupted=interrupted)
+
+
+def _run_meta(layout, source, seed, fidelity, status: str) -> dict[str, Any]:
+    """The run metadata of the results store's ``run`` table (and the report's)."""
+    return {"layout": layout.model_dump(mode="json"), "source": source, "seed": seed,
+            "fidelity": fidelity, "version": __version__,
+            "python": platform.python_version(), "status": status}
+
+
+def _outputs_of_store(writer, tables, stage, layout, source, report, repo_path, run, t_wall, *,
+                      end, warmup, worker) -> RunResult:
+    """The KPIs and the outputs of a run that streamed its records to the results store
+    ``writer``: its held ``tables`` go in, then the KPIs, the Parquet files, ``kpis.json``
+    and the report are made from it a part at a time, by the outputs' worker process if the
+    run has one (:mod:`linesim.record.outputs`: the working memory of reading the store is
+    not added to the simulating process's), else here; the store is completed with the
+    KPIs and everything is put in place at once."""
+    from linesim.record.log import STREAMED
+    from linesim.record.outputs import make_outputs
+    from linesim.record.store import RUN_OUTPUTS, StoreTables
+
+    interrupted = run["interrupted"]
+    meta = _run_meta(layout, source, layout.seed, layout.fidelity,
+                     "interrupted" if interrupted else "complete")
+    for name, df in tables.items():
+        if name not in STREAMED:
+            writer.append_frame(name, df)
+    # (the outputs read the held panels and sides; the defects and programs they do not)
+    held = {name: df for name, df in tables.items() if name not in ("defects", "programs")}
+    kw = dict(end=end, warmup=warmup, meta=meta, report=report,
+              run={**run, "wall_seconds": time.perf_counter() - t_wall})
+    made = None if worker is None else worker.make(writer.commit_rows(), held, stage.path,
+                                                   **kw)
+    if made is None:  # no worker, or it failed: here (a real error is raised as itself)
+        made = make_outputs(writer.source(tables), held, stage.path, **kw)
+    kpis, files = made["kpis"], made["files"]
+    files["store"] = writer.finish(kpis, meta)
+    if repo_path is not None:
+        files["repository"] = repo_path
+    stage.commit(replaces=RUN_OUTPUTS)
+    result = RunResult(kpis, tables, layout, stage.out, interrupted=interrupted)
+    result.files.update({k: stage.out / p.relative_to(stage.path) for k, p in files.items()})
+    # the streamed tables read from the store when asked for
+    result.tables = StoreTables(result.files["store"], tables, STREAMED)
     return result
 
 
-def _tables_of(store, result: RunResult) -> None:
-    """The run's tables once its outputs are in place: the held ones, and the streamed ones
-    read from its results store when asked for (:class:`linesim.record.store.StoreTables`)."""
-    from linesim.record.log import STREAMED
-    from linesim.record.store import StoreTables
-
-    if store is not None and "store" in result.files:
-        result.tables = StoreTables(result.files["store"], store.held, STREAMED)
-
-
 def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, report, *,
-                   repo_path, status: str = "complete", writer=None) -> None:
-    """Write the outputs into the run's stage, then move them into the output folder at
-    once (:class:`linesim.record.store.OutputStage`).  ``writer``: the results store the
-    run streamed its event-log records to (the tables it did not stream go in here)."""
-    from linesim.record.log import STREAMED
+                   repo_path, status: str = "complete") -> None:
+    """Write the outputs of a run that held its tables in memory (a single-robot scenario,
+    replications) into the run's stage, then move them into the output folder at once
+    (:class:`linesim.record.store.OutputStage`)."""
     from linesim.record.store import (
         RESULTS_FILE,
         RUN_OUTPUTS,
@@ -452,32 +499,16 @@ def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, rep
     )
 
     tables, kpis = result.tables, result.kpis
-    meta = {"layout": layout.model_dump(mode="json"), "source": source, "seed": seed,
-            "fidelity": fidelity, "version": __version__,
-            "python": platform.python_version(), "status": status}
+    meta = _run_meta(layout, source, seed, fidelity, status)
     files = {}
     pngs = None
-    # with a results store written during the run, its tables are read from it a part at a
-    # time (the report: what it draws) while it is completed
-    store = None if writer is None else writer.source(tables)
-    drawn = tables
     if report:  # the report's PNGs are drawn in a worker process while the store is written
-        from linesim.report import report_tables, start_pngs
+        from linesim.report import start_pngs
 
-        if store is not None:
-            drawn = report_tables(store, kpis)
-        pngs = start_pngs(stage.path, drawn, kpis, meta)
+        pngs = start_pngs(stage.path, tables, kpis, meta)
     try:
-        if writer is None:
-            files["store"] = write_store(stage.file(RESULTS_FILE), tables, kpis, meta)
-            parquet = export_parquet(tables, stage.file("parquet"))
-        else:  # the run streamed most of its event-log tables to it already
-            for name, df in tables.items():
-                if name not in STREAMED:
-                    writer.append_frame(name, df)
-            parquet = export_parquet(store, stage.file("parquet"))
-            files["store"] = writer.finish(kpis, meta)
-        for p in parquet:
+        files["store"] = write_store(stage.file(RESULTS_FILE), tables, kpis, meta)
+        for p in export_parquet(tables, stage.file("parquet")):
             files[p.stem + ".parquet"] = p
         with atomic_open(stage.file("kpis.json")) as f:
             f.write(json.dumps(kpis, indent=2, default=float))
@@ -491,10 +522,9 @@ def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, rep
     if report:
         from linesim.report import write_report
 
-        files["report"] = write_report(stage.path, drawn, kpis, meta, pngs=pngs)
+        files["report"] = write_report(stage.path, tables, kpis, meta, pngs=pngs)
     stage.commit(replaces=RUN_OUTPUTS)
     result.files.update({k: stage.out / p.relative_to(stage.path) for k, p in files.items()})
-    _tables_of(store, result)
 
 
 def _defects_table(panels) -> pd.DataFrame:

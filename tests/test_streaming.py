@@ -331,3 +331,72 @@ def test_a_long_run_s_report_reads_and_draws_a_window_and_says_so(tmp_path):
     starts = np.concatenate([tr["intervals"]["start"].a for tr in fig["data"]])
     assert ends.min() > a / 3600.0 - 1e-6 and starts.max() < b / 3600.0
     w.abort()
+
+
+# -- the outputs made by a worker process of their own -------------------------------------
+def _outputs_of(out):
+    """What a run wrote that its simulation determines: the store's tables, the KPIs (less
+    the machine's figures), the Parquet files and the report page (less its wall time)."""
+    import json
+    import re
+
+    tables, kpis, run = read_store(out / "results.sqlite")
+    # (the time a program took to compute, measured where it was computed)
+    tables["programs"] = tables["programs"].drop(columns=["wall_time", "program"])
+    page = re.sub(r"simulated in [0-9.]+ s|<th>wall time</th><td>[0-9.]+</td>", "",
+                  (out / "report.html").read_text())
+    return (tables, {k: v for k, v in kpis.items() if k not in MACHINE},
+            {k: v for k, v in json.loads((out / "kpis.json").read_text()).items()
+             if k not in MACHINE},
+            {p.name: pd.read_parquet(p) for p in sorted((out / "parquet").glob("*"))}, page,
+            sorted(p.name for p in (out / "report").glob("*.png")))
+
+
+def _same_outputs(a, b):
+    ta, *ra = _outputs_of(a)
+    tb, *rb = _outputs_of(b)
+    assert set(ta) == set(tb)
+    for name in ta:
+        pd.testing.assert_frame_equal(ta[name], tb[name], obj=name)
+    kpis_a, json_a, pq_a, page_a, png_a = ra
+    kpis_b, json_b, pq_b, page_b, png_b = rb
+    assert kpis_a == kpis_b and json_a == json_b and json_a == kpis_a
+    assert set(pq_a) == set(pq_b) == {"events.parquet", "states.parquet"}
+    for name in pq_a:
+        pd.testing.assert_frame_equal(pq_a[name], pq_b[name], check_exact=True)
+    assert page_a == page_b and png_a == png_b and png_a
+
+
+@pytest.mark.slow  # three short plant runs with their reports
+def test_outputs_made_by_the_worker_equal_those_made_by_the_simulating_process(
+        tmp_path, monkeypatch):
+    """The KPIs, the store, the Parquet files and the report made by the outputs' worker
+    (the run's horizon above WORKER_HOURS) are those the simulating process makes; a worker
+    that fails leaves the outputs to the simulating process."""
+    from linesim.record import outputs
+
+    kw = dict(hours=0.3, warmup=0.05, seed=2, report=True)
+    here = linesim.run("envisaged", out=tmp_path / "here", cache=tmp_path / "here.sqlite",
+                       **kw)
+    monkeypatch.setattr(outputs, "WORKER_HOURS", 0.25)
+
+    def not_here(*a, **k):
+        raise AssertionError("the outputs were made in the simulating process")
+
+    monkeypatch.setattr(outputs, "make_outputs", not_here)
+    # (its programs computed anew: the program workers are forked after the outputs' worker
+    # started, and hold its pipes too)
+    by_worker = linesim.run("envisaged", out=tmp_path / "worker",
+                            cache=tmp_path / "worker.sqlite", **kw)
+    assert by_worker.kpis["programs_computed"] > 0
+    _same_outputs(tmp_path / "here", tmp_path / "worker")
+    assert set(by_worker.files) == set(here.files)
+    for name in STREAMED:
+        pd.testing.assert_frame_equal(by_worker.tables[name], here.tables[name], obj=name)
+    assert {k: v for k, v in by_worker.kpis.items() if k not in MACHINE} == {
+        k: v for k, v in here.kpis.items() if k not in MACHINE}
+    monkeypatch.undo()
+    monkeypatch.setattr(outputs, "WORKER_HOURS", 0.25)
+    monkeypatch.setattr(outputs, "_WORKER", "raise SystemExit(3)")  # a worker that fails
+    linesim.run("envisaged", out=tmp_path / "fallback", cache=tmp_path / "here.sqlite", **kw)
+    _same_outputs(tmp_path / "here", tmp_path / "fallback")

@@ -173,6 +173,14 @@ class ResultsWriter:
         memory); valid until :meth:`finish`."""
         return StoreSource(self._con, held)
 
+    def commit_rows(self) -> Path:
+        """Commit the rows appended so far, so that another connection (another process)
+        can read them, and go on in a new transaction; returns the file being written (not
+        yet a complete store: :meth:`finish` makes it one)."""
+        self._con.execute("COMMIT")
+        self._con.execute("BEGIN")
+        return self._tmp
+
     def finish(self, kpis: Mapping[str, Any], run: Mapping[str, Any]) -> Path:
         """Write the KPIs and the run metadata, and put the complete store in place (with
         every table a complete store has, empty where nothing was appended)."""
