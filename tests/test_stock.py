@@ -59,6 +59,31 @@ def test_the_index_is_read_back_and_extended(tmp_path, reference):
     assert third[0:40] == [summarize(p) for p in reference] and third.generated == 0
 
 
+def test_indexed_panels_are_kept_as_arrays_and_summarised_when_asked_for(
+        tmp_path, reference, monkeypatch):
+    """A stock over its index holds the index's arrays and a few summaries made from them,
+    not a summary of every indexed panel; the summaries, the recipes and the index written
+    after extending it are those of the stream generated in one go."""
+    from linesim.panels import stock as stock_module
+
+    monkeypatch.setattr(stock_module, "KEPT_SUMMARIES", 5)
+    first = GeneratedStock(30, _rng(), CFG, index=tmp_path)
+    first[29]
+    first.close()
+    again = GeneratedStock(40, _rng(), CFG, index=tmp_path)
+    want = [summarize(p) for p in reference]
+    assert [again[i] for i in (29, 0, 13, 13, 28)] == [want[i] for i in (29, 0, 13, 13, 28)]
+    assert again[0:40] == want and again.generated == 10
+    assert len(again._built) <= 5 and len(again._summaries) == 10
+    for i in (0, 17, 29, 30, 39):  # indexed, and generated beyond the index
+        assert panel_digest(again.recipe(i).make()) == panel_digest(reference[i])
+    again.close()
+    assert again[0:40] == want and not again._summaries  # (all indexed now)
+    third = GeneratedStock(40, _rng(), CFG, index=tmp_path)
+    assert third[39] == want[39] and third.generated == 0
+    assert panel_digest(third.recipe(35).make()) == panel_digest(reference[35])
+
+
 def test_another_seed_or_setting_has_its_own_index(tmp_path):
     GeneratedStock(3, _rng(4), CFG, index=tmp_path)[2]
     a = GeneratedStock(3, _rng(4), CFG, index=tmp_path)
