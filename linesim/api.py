@@ -473,8 +473,8 @@ def _outputs_of_store(writer, tables, stage, layout, source, report, repo_path, 
                                                    **kw)
     if made is None:  # no worker, or it failed: here (a real error is raised as itself)
         made = make_outputs(writer.source(tables), held, stage.path, **kw)
-    kpis, files = made["kpis"], made["files"]
-    files["store"] = writer.finish(kpis, meta)
+    kpis = made["kpis"]
+    files = {"store": writer.finish(kpis, meta), **made["files"]}  # (the store named first)
     if repo_path is not None:
         files["repository"] = repo_path
     stage.commit(replaces=RUN_OUTPUTS)
