@@ -13,7 +13,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from linesim.motion import (
@@ -87,10 +87,17 @@ def problems(draw):
 
 
 @given(problems())
+# an initial acceleration whose half-sine brake must pass v_max, the peak between the
+# uniform samples (found by hypothesis): not comparable with the bang-bang motion
+@example((0.0, 0.0, -7.0, -3.1622776601683795, 0.05078125, 7.0, 546.0))
 def test_sine_square_properties(problem):
     x0, v0, a0, xt, v_max, a_max, j_max = problem
     tr = sine_square_plan(*problem)
-    t = np.concatenate([np.linspace(0, tr.duration, 2001), tr.boundaries])
+    # every phase sampled densely too: a velocity peak inside a short phase (the brake of
+    # an initial acceleration) falls between the uniform samples of a long move
+    b = tr.boundaries
+    phases = [np.linspace(b[i], b[i + 1], 65) for i in range(len(b) - 1)]
+    t = np.concatenate([np.linspace(0, tr.duration, 2001), b, *phases])
     x, v, a, j = tr.sample(t)
     # ends at the target at rest (1e-9 m, plus 1e-11 per metre travelled: round-off of the
     # trigonometric phase integrals on the long brake moves that extreme states need)
@@ -108,8 +115,11 @@ def test_sine_square_properties(problem):
         # predicts, so the velocity may pass v_max by up to |a0| times that phase's length
         # (a property of A.1's construction, see sinesquare module docstring).
         assert np.max(np.abs(v)) <= v_max * (1 + LIMIT_RTOL) + abs(a0) * (abs(a0) + a_max) / je
-    if np.max(np.abs(v)) <= v_max * (1 + LIMIT_RTOL):
-        # feasible for the bang-bang problem, so not faster than the time-optimal motion
+    if no_brake and np.max(np.abs(v)) <= v_max * (1 + LIMIT_RTOL):
+        # feasible for the bang-bang problem, so not faster than the time-optimal motion.
+        # Without no_brake the motion must pass v_max: the fastest ramp of a0 to zero, a
+        # half-sine jerk phase of peak j_max, changes the velocity by a0 |a0| / (2 je)
+        # exactly, while the bang-bang motion's ramp (a0 |a0| / (2 j_max)) may stay within
         assert tr.duration >= plan(*problem).duration - 1e-9
     # C3: the jerk is continuous (zero at every phase boundary, as is the initial jerk)
     b = tr.boundaries[1:-1]
