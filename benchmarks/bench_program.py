@@ -1,4 +1,4 @@
-"""Speed of the per-side optimisation stack (issue #7: the cold program cache).
+"""Speed of the per-side optimisation stack (the cold program cache).
 
 ``build_program`` on both sides of seeded generated panels: sanity check (3.1.4), patch
 placement (3.1) and path planning (3.2) with the default configuration, as the plant's worker

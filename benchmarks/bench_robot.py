@@ -1,4 +1,4 @@
-"""Speed of the patching robot as a DES (issue #6): simulated panels per wall-clock second.
+"""Speed of the patching robot as a DES: simulated panels per wall-clock second.
 
 One robot runs through N panels of the generated mix (linesim.panels defaults, real programs
 from the optimisation stack computed beforehand and not timed), with kinematic and with

@@ -1,4 +1,4 @@
-"""Speed of study sweeps (issue #8): Dask speed-up over serial, and Dask's per-run overhead.
+"""Speed of study sweeps: Dask speed-up over serial, and Dask's per-run overhead.
 
 1. A 16-run sweep (2 scenarios x 8 replications of the prototype plant, 0.4 h) run
    serially in this process and on a local Dask cluster of 2 workers, both from a program

@@ -2,7 +2,7 @@
 
 Runs, each with a fixed seed and one shared program cache:
 
-* ``envisaged`` 8 h, kinematic fidelity (the shift of issue #7),
+* ``envisaged`` 8 h, kinematic fidelity (the plant benchmark's shift),
 * ``envisaged`` 0.5 h, dynamic fidelity,
 * ``prototype`` 1 h (kinematic),
 * ``fig5_3`` (the single-robot scenario),

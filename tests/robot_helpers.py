@@ -21,7 +21,7 @@ class Result:
 
 
 def kinematic_positioner(mode, start, target, *, panel_mass, panel_length, fidelity, rng):
-    """Trajectory time of the slower axis plus 0.5 s settling (issue #5, kinematic)."""
+    """Trajectory time of the slower axis plus 0.5 s settling (kinematic)."""
     tx = p2p_duration(target[0] - start[0], *X_LIMITS)
     ty = p2p_duration(target[1] - start[1], *Y_LIMITS)
     return Result(max(tx, ty) + 0.5)

@@ -1,4 +1,4 @@
-"""Faults and bad days (issue #8): breakdowns, breaks, positioning failures, lost camera
+"""Faults and bad days: breakdowns, breaks, positioning failures, lost camera
 samples, fingerprinting failures, too-big defects, corrupt scanner data.
 
 Every plant run here uses ``check=True``: the ledger is checked against a census of the

@@ -1,6 +1,6 @@
 """Optimisation-stack regression: the code gives the results of a reference version.
 
-Speed work on the placement and the programs (issue #7: a cold program cache) must not change
+Speed work on the placement and the programs (a cold program cache) must not change
 what the stack decides.  ``tests/data/optimize_reference.json.gz`` holds the *values* that
 the reference version computed (``python tests/test_optimize_reference.py --write`` with that
 version on ``PYTHONPATH``; they are not produced by the code under test):

@@ -1,4 +1,4 @@
-"""The whole plant (issue #7): conservation, determinism, KPIs, layouts, ``linesim run``."""
+"""The whole plant: conservation, determinism, KPIs, layouts, ``linesim run``."""
 
 from __future__ import annotations
 

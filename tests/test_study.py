@@ -1,4 +1,4 @@
-"""Studies (issue #8): Dask equals serial, resume, failed runs, invalid files, CI maths.
+"""Studies: Dask equals serial, resume, failed runs, invalid files, CI maths.
 
 Runs use the ``prototype`` base with a tiny stock (``source.count``) and horizon (0.2 h,
 0.05 h warm-up) so that each takes about a second.

@@ -241,7 +241,7 @@ class CameraParams(Model):
         doc="x-range of camera 2 (robot coordinates)")
     random_phase: bool = Param(
         True, source="assumption", doc="the sampling clock's phase drawn per action")
-    # Fault (issue #8): probability that a sample is lost (no image, failed image
+    # Fault: probability that a sample is lost (no image, failed image
     # processing); the thesis gives none, so 0 by default.  The draws come from the action's
     # rng; without an rng no sample is lost.
     dropout: float = Param(

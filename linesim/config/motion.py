@@ -31,7 +31,7 @@ class AxisLimits(Model):
 def _x_default() -> AxisLimits:
     # Symbols chapter, "Trajectory generation": phi_M' = 27.778 1/s, phi_M'' = 219.380 1/s^2,
     # phi_M''' = 10969 1/s^3 at the sprocket, with phi = i_x x / r_r (r_r = 0.036 m, i_x = 3):
-    # x_M' = 27.778 * 0.036 / 3 = 0.333 m/s ... but chapter 6 and issue #2 state the panel
+    # x_M' = 27.778 * 0.036 / 3 = 0.333 m/s ... but chapter 6 states the panel
     # limits as 1 m/s, 7.898 m/s^2, 394.9 m/s^3, i.e. phi * r_r without the gear ratio
     # (27.778 * 0.036 = 1.000, 219.380 * 0.036 = 7.898, 10969 * 0.036 = 394.9).  We take
     # the latter, which agrees with the 1 m/s of Figure 6.3.

@@ -1,4 +1,4 @@
-"""A what-if study (issue #8): a base layout, the factors to vary, replications, KPIs.
+"""A what-if study: a base layout, the factors to vary, replications, KPIs.
 
 A study file lives under ``experiments/``::
 
@@ -38,7 +38,7 @@ from linesim.config.keys import PATH_RE
 #: (``state_shares.line.robot1.table1.patch``), resolved by longest match.
 KPI_RE = re.compile(r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_:\- ]+)*$")
 
-#: Confidence level of every interval of a study (issue #8: 95 % intervals).
+#: Confidence level of every interval of a study (95 % intervals).
 CONFIDENCE = 0.95
 
 

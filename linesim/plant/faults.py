@@ -1,4 +1,4 @@
-"""Breakdowns and the shift calendar of a station (issue #8, "Faults and bad days").
+"""Breakdowns and the shift calendar of a station ("faults and bad days").
 
 The thesis gives no failure data for the plant (2.3 describes the stations only), so the
 model here is a stated assumption, configured per station in YAML

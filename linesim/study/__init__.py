@@ -1,4 +1,4 @@
-"""What-if sweeps and replications on Dask (issue #8).
+"""What-if sweeps and replications on Dask.
 
 ``load_study(path)`` reads and checks a study file; ``run_study(study, out)`` runs what is
 missing (Dask local cluster by default, ``scheduler=`` for an existing one, or

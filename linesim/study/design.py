@@ -4,7 +4,7 @@ Everything is checked here, before a single run starts: the study file (pydantic
 with file, YAML path and line), that every factor path exists in the layout schema, and
 that every scenario's resolved layout is a valid :class:`~linesim.config.plant.PlantLayout`.
 
-Random streams (issue #8): ``numpy.random.SeedSequence(study.seed).spawn(replications)``
+Random streams: ``numpy.random.SeedSequence(study.seed).spawn(replications)``
 gives one independent, reproducible stream per replication; its first 63-bit word is the
 integer seed handed to :func:`linesim.run`.  Every scenario uses the same seeds, replication
 by replication (common random numbers), so scenario differences are paired and not noise:
@@ -118,7 +118,7 @@ class Study:
 
 
 def replication_seeds(seed: int, replications: int) -> tuple[int, ...]:
-    """One independent integer seed per replication (SeedSequence spawning, issue #8)."""
+    """One independent integer seed per replication (SeedSequence spawning)."""
     children = np.random.SeedSequence(seed).spawn(replications)
     # 63 bits: a non-negative int64, valid as a layout seed (ge=0) and in SQLite.
     return tuple(int(c.generate_state(1, np.uint64)[0] >> np.uint64(1)) for c in children)
