@@ -41,31 +41,50 @@ _SQRT3 = math.sqrt(3.0)
 @njit(cache=True)
 def _edge_ranges(vx, vy, h):
     """Heights ``(ylo, yhi)`` of each edge's sweep ``e (+) H``, widened by 1e-9 R: a line
-    outside them meets neither the sweep nor the edge (``_slice_intervals`` skips the edge)."""
+    outside them meets neither the sweep nor the edge (``_slice_intervals`` skips the edge);
+    and the edges' vectors ``(ex, ey)`` (``v[i + 1] - v[i]``, made once per ring instead of
+    once per slice: the same values)."""
     n = vx.shape[0]
     ylo = np.empty(n)
     yhi = np.empty(n)
+    ex = np.empty(n)
+    ey = np.empty(n)
     pad = 1e-9 * h
     for i in range(n):
         j = i + 1 if i + 1 < n else 0
         ylo[i] = min(vy[i], vy[j]) - h - pad
         yhi[i] = max(vy[i], vy[j]) + h + pad
-    return ylo, yhi
+        ex[i] = vx[j] - vx[i]
+        ey[i] = vy[j] - vy[i]
+    return ylo, yhi, ex, ey
+
+
+@njit(cache=True, inline="always")
+def _sweep_point(s, e0, dye, px, dxe, radius, inv_s3):
+    """The ends ``x -/+ w(eta)`` of the hexagon's cut at the edge point ``s`` (see below)."""
+    eta = e0 - s * dye
+    w = radius - abs(eta) * inv_s3
+    if w < 0.0:
+        w = 0.0
+    x = px + s * dxe
+    return x - w, x + w
 
 
 @njit(cache=True)
-def _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi):
+def _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi, ex, ey, cr):
     """Open intervals of the horizontal line ``y`` inside ``M = D (+) H``; returns their number.
 
-    ``lo``/``hi`` are scratch arrays of length >= 2 n (n = number of vertices); ``ylo, yhi``
-    the edges' :func:`_edge_ranges`: an edge whose sweep the line clearly misses is skipped
-    before any arithmetic (by a margin far above rounding: exactly the edges that the
-    computation below would find empty, so the intervals are the same, bit for bit).
+    ``lo``/``hi`` are scratch arrays of length >= 2 n (n = number of vertices), ``cr`` one of
+    length >= n; ``ylo, yhi, ex, ey`` the edges' :func:`_edge_ranges`: an edge whose sweep
+    the line clearly misses is skipped before any arithmetic (by a margin far above rounding:
+    exactly the edges that the computation below would find empty, and none that the line
+    crosses, so the intervals are the same, bit for bit).
     """
     n = vx.shape[0]
     h = 0.5 * _SQRT3 * radius  # apothem of the hexagon
     inv_s3 = 1.0 / _SQRT3
     m = 0
+    nc = 0  # the line's crossings of D's edges, in ``cr``
     # Edge sweeps e (+) H.  The line cuts the convex sweep in an interval whose ends are
     # min_s(p_x + s d_x - w(eta(s))) and max_s(p_x + s d_x + w(eta(s))), eta(s) = y - p_y - s d_y,
     # w(eta) = R - |eta| / sqrt(3) the half-width of H at height eta: piecewise linear, so
@@ -73,11 +92,16 @@ def _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi):
     for i in range(n):
         if y >= yhi[i] or y <= ylo[i]:
             continue
-        j = i + 1 if i + 1 < n else 0
         px = vx[i]
         py = vy[i]
-        dxe = vx[j] - px
-        dye = vy[j] - py
+        dxe = ex[i]
+        dye = ey[i]
+        # a crossing of the edge (for D's interior spans below; half-open rule on the
+        # vertices): an edge that the line crosses is never skipped above
+        j = i + 1 if i + 1 < n else 0
+        if (py > y) != (vy[j] > y):
+            cr[nc] = px + (y - py) * dxe / dye
+            nc += 1
         e0 = y - py
         if dye == 0.0:
             if abs(e0) >= h:
@@ -96,26 +120,24 @@ def _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi):
                 s2 = 1.0
             if s1 >= s2:
                 continue
-            a = np.inf
-            b = -np.inf
-            for k in range(3):
-                if k == 0:
-                    s = s1
-                elif k == 1:
-                    s = s2
-                else:
-                    s = e0 / dye
-                    if s <= s1 or s >= s2:
-                        continue
-                eta = e0 - s * dye
-                w = radius - abs(eta) * inv_s3
-                if w < 0.0:
-                    w = 0.0
-                x = px + s * dxe
-                if x - w < a:
-                    a = x - w
-                if x + w > b:
-                    b = x + w
+            a, b = _sweep_point(s1, e0, dye, px, dxe, radius, inv_s3)
+            a2, b2 = _sweep_point(s2, e0, dye, px, dxe, radius, inv_s3)
+            if a2 < a:
+                a = a2
+            if b2 > b:
+                b = b2
+            # the point where eta = 0, s = e0 / dye, counts only strictly inside (s1, s2),
+            # a part of [0, 1]: never when e0 = 0, when e0 and dye differ in sign (s <= 0)
+            # or when |e0| > |dye| (the rounded quotient is then >= 1), so the division is
+            # made only for the edges that the line crosses (min and max: any order)
+            if e0 != 0.0 and (e0 > 0.0) == (dye > 0.0) and abs(e0) <= abs(dye):
+                s = e0 / dye
+                if s1 < s < s2:
+                    a2, b2 = _sweep_point(s, e0, dye, px, dxe, radius, inv_s3)
+                    if a2 < a:
+                        a = a2
+                    if b2 > b:
+                        b = b2
         if a < b:
             # Consecutive edges usually give overlapping intervals: extend the last one
             # instead of storing another, so that the merge sort sees few intervals and
@@ -129,16 +151,11 @@ def _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi):
                 lo[m] = a
                 hi[m] = b
                 m += 1
-    # Interior spans of D itself (crossing parity, half-open rule on the vertices).
+    # Interior spans of D itself (crossing parity), from the crossings found above.
     start = m
-    for i in range(n):
-        j = i + 1 if i + 1 < n else 0
-        yi = vy[i]
-        yj = vy[j]
-        if (yi > y) != (yj > y):
-            lo[m] = vx[i] + (y - yi) * (vx[j] - vx[i]) / (yj - yi)
-            m += 1
-    nc = m - start
+    for k in range(nc):
+        lo[m] = cr[k]
+        m += 1
     if nc >= 2:
         # sort the crossings in place (insertion sort: a handful of values), then pair them
         for a_ in range(start + 1, m):
@@ -233,7 +250,9 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
     hi = np.empty(2 * n + 2)
     mlo = np.empty(2 * n + 2)
     mhi = np.empty(2 * n + 2)
-    ylo, yhi = _edge_ranges(vx, vy, h)
+    cr = np.empty(n + 2)
+    ylo, yhi, ex, ey = _edge_ranges(vx, vy, h)
+    diff = np.zeros(n_x + 1, dtype=np.int64)  # a row's counts as differences along dx
     for iy in range(n_y):
         dy = iy * step_y
         # rows k with ymin < k row - dy < ymax
@@ -243,7 +262,7 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
             y = kr * row - dy
             if y <= ymin or y >= ymax:
                 continue
-            m = _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi)
+            m = _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi, ex, ey, cr)
             m = _merge(lo, hi, m, mlo, mhi)
             off = 1.5 * radius * (kr % 2)
             for t in range(m):
@@ -260,8 +279,15 @@ def count_rotation(vx, vy, radius, step_x, n_x, step_y, n_y, counts):
                         k_lo = 0
                     if k_hi > n_x - 1:
                         k_hi = n_x - 1
-                    for k in range(k_lo, k_hi + 1):
-                        counts[iy, k] += 1
+                    if k_lo <= k_hi:  # +1 on k_lo..k_hi, as differences
+                        diff[k_lo] += 1
+                        diff[k_hi + 1] -= 1
+        acc = 0
+        for k in range(n_x):
+            acc += diff[k]
+            diff[k] = 0
+            counts[iy, k] = acc
+        diff[n_x] = 0
     return OK
 
 
@@ -283,7 +309,8 @@ def active_centers(vx, vy, radius, dx, dy, out):
     hi = np.empty(2 * n + 2)
     mlo = np.empty(2 * n + 2)
     mhi = np.empty(2 * n + 2)
-    ylo, yhi = _edge_ranges(vx, vy, h)
+    cr = np.empty(n + 2)
+    ylo, yhi, ex, ey = _edge_ranges(vx, vy, h)
     cnt = 0
     k0 = int(math.floor((ymin + dy) / row))
     k1 = int(math.ceil((ymax + dy) / row))
@@ -291,7 +318,7 @@ def active_centers(vx, vy, radius, dx, dy, out):
         y = kr * row - dy
         if y <= ymin or y >= ymax:
             continue
-        m = _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi)
+        m = _slice_intervals(vx, vy, y, radius, lo, hi, ylo, yhi, ex, ey, cr)
         m = _merge(lo, hi, m, mlo, mhi)
         off = 1.5 * radius * (kr % 2)
         for t in range(m):
