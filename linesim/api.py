@@ -407,6 +407,8 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
     plant = Plant(layout, plist, provider, repository=repository, check=check,
                   corrupt=corrupt, log=EventLog(sink=writer))
     until = None if hz.hours is None else hz.hours * 3600.0
+    if until is not None and hasattr(provider, "reach_until"):  # no programs past the horizon
+        provider.reach_until(lambda: plant.env.now, until, layout.scanner.cycle)
     interrupted = False
     try:
         plant.run(until=until, panels=hz.panels,

@@ -375,3 +375,27 @@ def test_kernel_cache_is_keyed_by_every_kernel_source(monkeypatch):
     before = loc.get_source_stamp()
     monkeypatch.setattr(nc, "package_stamp", lambda: "0" * 64)
     assert loc.get_source_stamp() != before
+
+
+def test_the_provider_looks_ahead_no_further_than_the_horizon_reaches():
+    """A plant's scanner takes at most one panel per scan cycle (2.3): near the horizon the
+    provider schedules only the panels the run can still ask for, not ``lookahead`` more."""
+    from linesim.panels import generate_panels
+    from linesim.plant.programs import ProgramProvider
+
+    panels = generate_panels(40, np.random.default_rng(4))
+    clock = {"now": 0.0}
+    bounded = ProgramProvider(panels, ["top"], ProgramConfig(), workers=1, chunk=1,
+                              lookahead=20)
+    free = ProgramProvider(panels, ["top"], ProgramConfig(), workers=1, chunk=1, lookahead=20)
+    bounded.reach_until(lambda: clock["now"], 1000.0, 10.0)
+    clock["now"] = 972.5  # 2 more panels at most (982.5, 992.5), and one of margin
+    bounded.get(panels[0].id)
+    free.get(panels[0].id)
+    assert len(bounded.keys) == 1 + 3
+    assert len(free.keys) == 1 + 20
+    clock["now"] = 0.0  # far from the horizon: the look-ahead as configured
+    bounded.get(panels[1].id)
+    assert len(bounded.keys) == 2 + 20
+    with pytest.raises(ValueError, match="scan cycle"):
+        free.reach_until(lambda: 0.0, 100.0, 0.0)

@@ -20,7 +20,7 @@ import hashlib
 import json
 import os
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any, Protocol
@@ -228,6 +228,21 @@ class ProgramProvider:
                                           initargs=(os.getpid(),))
                       if n_workers > 1 else None)
         self._warm = False  # the stack's kernels compiled in this process
+        self._reach: Callable[[], int] | None = None
+
+    def reach_until(self, now: Callable[[], float], until: float, cycle: float) -> None:
+        """Look ahead no further than the run can reach: the plant's scanner takes at most
+        one panel per scan ``cycle`` [s] (2.3), so after the panel it asks for at ``now()``
+        [s] it can ask for at most ``(until - now()) / cycle + 1`` more before the horizon
+        ``until`` [s].  Without it the look-ahead computes up to ``lookahead`` programs past
+        the last panel a run reaches (some 4 % of an 8 h shift's)."""
+        if not cycle > 0:
+            raise ValueError(f"the scan cycle must be positive, got {cycle!r} s")
+
+        def reach() -> int:
+            return max(int((until - now()) // cycle) + 1, 1)
+
+        self._reach = reach
 
     def _schedule(self, upto: int) -> None:
         stock = self.stock
@@ -282,7 +297,8 @@ class ProgramProvider:
             self._schedule(self._next + self.chunk)
         if panel_id not in self._index:
             raise KeyError(f"panel {panel_id} is not among the run's panels")
-        self._schedule(self._index[panel_id] + 1 + self.lookahead)
+        ahead = self.lookahead if self._reach is None else min(self.lookahead, self._reach())
+        self._schedule(self._index[panel_id] + 1 + ahead)
         missing = [s for s in self.sides if (panel_id, s) not in self.ready]
         if missing:
             if panel_id in self._futures:
