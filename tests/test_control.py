@@ -7,6 +7,7 @@ The number of seeded random moves per test is LINESIM_TEST_CASES (default 30).
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -587,3 +588,85 @@ def test_the_plants_action_runner_equals_simulate_positioning(mode, x0, dx, y0, 
     assert (got.duration, got.error_x, got.error_y, got.updates, got.confirmed) == (
         ref.duration, ref.error_x, ref.error_y, ref.updates, ref.confirmed)
     assert a_rng.bit_generator.state == b_rng.bit_generator.state
+
+
+def _wait_until_computed(runner, timeout: float = 10.0) -> None:
+    """Until the action ``runner`` computes ahead is ready (so that the call takes it)."""
+    import time
+
+    t_end = time.monotonic() + timeout
+    while not runner._pending.done:
+        assert time.monotonic() < t_end, "the action computed ahead never got ready"
+        time.sleep(0.0005)
+
+
+_ACTION = st.tuples(st.sampled_from(["table1", "table2", "coupled", "empty1", "empty2"]),
+                    st.floats(0.2, 1.5), st.floats(-0.6, 0.6), st.floats(0.0, 0.4),
+                    st.floats(-0.2, 0.2), st.floats(4.0, 20.0), st.floats(1.0, 3.0))
+
+
+@settings(max_examples=25, deadline=None)
+@given(actions=st.lists(st.tuples(_ACTION, st.sampled_from(
+           ["none", "right", "other_target", "other_start", "drawn_between", "not_ready"])),
+           min_size=1, max_size=5),
+       seed=st.integers(0, 2**32 - 1), variant=st.sampled_from(["default", "dropout"]))
+@example(actions=[(("table1", 0.5, 0.3, 0.1, 0.0, 10.0, 2.0), "other_start")], seed=1,
+         variant="default")
+def test_actions_computed_ahead_are_those_computed_in_place(actions, seed, variant):
+    # a runner that computes actions ahead on its thread gives every action's outcome and
+    # leaves its generator exactly as the runner without: an action is taken from the thread
+    # only if it is the one asked for (bit for bit, also -0.0 against 0.0), from the state
+    # the generator is in, and ready; the generator is then put where the draws left it
+    from linesim.control import positioning as P
+
+    params = {"default": ControlParams(),
+              "dropout": ControlParams(camera={"dropout": 0.3})}[variant]
+    ahead, plain = P.action_runner(params, ahead=True), P.action_runner(params)
+    a_rng, b_rng = np.random.default_rng(seed), np.random.default_rng(seed)
+    expected_taken = 0
+    for (mode, x0, dx, y0, dy, mass, length), how in actions:
+        start, target = (x0, y0), (x0 + dx, y0 + dy)
+        kw = dict(panel_mass=mass, panel_length=length)
+        if how == "not_ready":  # on a queue no thread serves: never ready
+            real, P._AHEAD = P._AHEAD, __import__("queue").SimpleQueue()
+            try:
+                ahead.ahead(mode, start, target, rng=a_rng, **kw)
+            finally:
+                P._AHEAD = real
+        elif how != "none":
+            guess_start = (-0.0, y0) if how == "other_start" else start
+            if how == "other_start":
+                start = (0.0, y0)
+            guess = (target[0] + 1e-3, target[1]) if how == "other_target" else target
+            ahead.ahead(mode, guess_start, guess, rng=a_rng, **kw)
+            _wait_until_computed(ahead)
+            if how == "drawn_between":
+                a_rng.random(), b_rng.random()
+            expected_taken += how == "right"
+        got = ahead(mode, start, target, rng=a_rng, **kw)
+        ref = plain(mode, start, target, rng=b_rng, **kw)
+        assert got == ref
+        assert a_rng.bit_generator.state == b_rng.bit_generator.state
+    assert ahead.taken == expected_taken
+
+
+def test_a_runner_whose_actions_are_never_ready_computes_ahead_seldom(monkeypatch):
+    # no core free for the thread (here: no thread): after the moving share of ready
+    # actions falls below AHEAD_READY, one expected action in AHEAD_PROBE is computed ahead
+    import queue
+
+    from linesim.control import positioning as P
+
+    jobs = queue.SimpleQueue()
+    monkeypatch.setattr(P, "_AHEAD", jobs)
+    runner, rng = P.action_runner(ControlParams(), ahead=True), np.random.default_rng(3)
+    args = ("table1", (0.5, 0.1), (0.8, 0.1))
+    kw = dict(panel_mass=10.0, panel_length=2.0)
+    n = 200
+    for _ in range(n):
+        runner.ahead(*args, rng=rng, **kw)
+        runner(*args, rng=rng, **kw)
+    # the share falls from 1 by the factor (1 - AHEAD_WEIGHT) per action not ready
+    first = math.ceil(math.log(P.AHEAD_READY) / math.log(1.0 - P.AHEAD_WEIGHT))
+    assert jobs.qsize() == first + (n - first) // P.AHEAD_PROBE
+    assert runner.taken == 0

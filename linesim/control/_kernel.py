@@ -476,7 +476,7 @@ def run_action(settings, action, record: bool, trace, result) -> int:
     return status
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # (the plant computes actions ahead on a thread: ActionRunner)
 def run_drawn_action(settings, mode: int, x_start: float, y_start: float, x_goal: float,
                      y_goal: float, panel_mass: float, panel_length: float, drawn: bool,
                      high_draw, gains, normals, uniforms, seed: np.uint64, record: bool,

@@ -54,7 +54,12 @@ the panel while ``[x - L, x]`` overlaps its range), ``y`` its lateral position.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import queue
+import struct
+import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -83,8 +88,8 @@ _MODES = {
     "empty2": K.MODE_EMPTY2,
 }
 
-__all__ = ["ActionOutcome", "PositioningResult", "TRACE_COLUMNS", "action_runner",
-           "simulate_positioning"]
+__all__ = ["ActionOutcome", "ActionRunner", "PositioningResult", "TRACE_COLUMNS", "action_runner",
+           "prompt_threads", "simulate_positioning"]
 
 
 @dataclass(frozen=True)
@@ -288,7 +293,7 @@ class ActionOutcome(NamedTuple):
     confirmed: bool
 
 
-def action_runner(params: ControlParams) -> Callable[..., ActionOutcome]:
+def action_runner(params: ControlParams, *, ahead: bool = False) -> ActionRunner:
     """:func:`simulate_positioning` of the ``dynamic`` fidelity for a plant that runs many
     actions with one set of parameters: ``run(mode, start, target, *, panel_mass,
     panel_length, rng, **_)`` returns the :class:`ActionOutcome` of the action, the same
@@ -297,26 +302,180 @@ def action_runner(params: ControlParams) -> Callable[..., ActionOutcome]:
     The settings are packed once and the result record made once; the argument checks of
     :func:`simulate_positioning` are left to the caller (a plant's moves come from
     validated layouts and programs), and no trace is recorded.  The draws are made, as
-    there, in the generator's order (:func:`_draws`)."""
-    settings = _settings(params)
-    result = np.empty(1, RESULT)
-    modes, kernel, no_trace = _MODES, K.run_drawn_action, _NO_TRACE
+    there, in the generator's order (:func:`_draws`).  ``ahead``: the runner can compute
+    an action before it is asked for (:meth:`ActionRunner.ahead`)."""
+    return ActionRunner(params, ahead=ahead)
 
-    def run(mode: Mode, start: tuple[float, float], target: tuple[float, float], *,
-            panel_mass: float, panel_length: float, rng: np.random.Generator | None,
-            **ignored: Any) -> ActionOutcome:
+
+class ActionRunner:
+    """The runner of :func:`action_runner`.
+
+    With ``ahead``, :meth:`ahead` starts the action that the caller expects to ask for next,
+    on a thread of its own (the compiled loop releases the GIL, so it runs on another core
+    while the caller's simulation goes on), with the draws of a copy of the generator: those
+    the generator would give next.  The call that follows takes that outcome only if it asks
+    for exactly that action (the same mode, start, target, panel mass and length, bit for
+    bit) with the generator still in the state it was copied in, and then puts the
+    generator in the state the copy's draws left: the outcome, the draws and what the
+    generator gives afterwards are those of computing the action in place, which is what
+    the call does otherwise, and also when the thread has not finished it yet (the caller
+    never waits for the thread).  Where the thread seldom finishes in time (no core free:
+    a busy machine), the runner computes ahead only now and then, to notice when it
+    does again (:data:`AHEAD_READY`)."""
+
+    def __init__(self, params: ControlParams, *, ahead: bool = False) -> None:
+        self._params = params
+        self._settings = _settings(params)
+        self._result = np.empty(1, RESULT)
+        self._ahead = ahead
+        self._pending: _Ahead | None = None  # the action computed ahead
+        self._copy: Any = None  # the bit generator its draws come from (reused)
+        self._ready = 1.0  # moving share of the actions asked for that were ready
+        self._skipped = 0  # actions not computed ahead since the last one
+        self.taken = 0  # actions whose outcome was computed ahead (a run statistic)
+
+    def __call__(self, mode: Mode, start: tuple[float, float], target: tuple[float, float],
+                 *, panel_mass: float, panel_length: float, rng: np.random.Generator | None,
+                 **ignored: Any) -> ActionOutcome:
         x0, y0 = start
         x1, y1 = target
         # (floats, as simulate_positioning's checks make them: one compiled signature)
-        status = kernel(settings, modes[mode], float(x0), float(y0), float(x1), float(y1),
-                        panel_mass, panel_length, *_draws(params, rng), False, no_trace,
-                        result)
+        inputs = (_MODES[mode], float(x0), float(y0), float(x1), float(y1), panel_mass,
+                  panel_length)
+        pending, self._pending = self._pending, None
+        if pending is not None and self._take(pending, inputs, rng):
+            status, result = pending.status, pending.result
+        else:
+            result = self._result
+            status = K.run_drawn_action(self._settings, *inputs, *_draws(self._params, rng),
+                                        False, _NO_TRACE, result)
         if status < 0:
-            _plan_failed(status, start, target, params)
+            _plan_failed(status, start, target, self._params)
         out = result.item()  # (the fields of RESULT in order)
         return ActionOutcome(out[0], out[1], out[2], out[3], bool(out[7]))
 
-    return run
+    def ahead(self, mode: Mode, start: tuple[float, float], target: tuple[float, float], *,
+              panel_mass: float, panel_length: float, rng: np.random.Generator | None
+              ) -> None:
+        """Start computing the action the next call is expected to ask for (a runner made
+        without ``ahead``, or without a generator, computes nothing ahead)."""
+        if not self._ahead or rng is None:
+            return
+        if self._pending is not None:
+            self._pending.args = None  # (dropped, if the thread has not started it)
+            self._pending = None
+        if self._ready < AHEAD_READY:
+            self._skipped += 1
+            if self._skipped < AHEAD_PROBE:
+                return
+        self._skipped = 0
+        x0, y0 = start
+        x1, y1 = target
+        inputs = (_MODES[mode], float(x0), float(y0), float(x1), float(y1), panel_mass,
+                  panel_length)
+        bits = rng.bit_generator
+        copy = self._copy
+        if copy is None or type(copy) is not type(bits):
+            copy = self._copy = type(bits)()
+        before = copy.state = bits.state
+        draws = _draws(self._params, np.random.Generator(copy))
+        job = _Ahead(_exact(inputs), before, copy.state)
+        job.args = (self._settings, *inputs, *draws, False, _NO_TRACE, job.result)
+        self._pending = job
+        _ahead_queue().put(job)
+
+    def _take(self, job: _Ahead, inputs: tuple[Any, ...], rng: np.random.Generator | None
+              ) -> bool:
+        """Whether the action computed ahead is the one asked for and ready (then the
+        generator is put where its draws left it; class docstring)."""
+        if rng is None or job.key != _exact(inputs) or rng.bit_generator.state != job.before:
+            job.args = None
+            return False  # (not the action expected: says nothing of the thread)
+        ready = job.done
+        self._ready += AHEAD_WEIGHT * (ready - self._ready)
+        if not ready:
+            job.args = None
+            return False
+        if job.error is not None:
+            raise job.error
+        rng.bit_generator.state = job.after
+        self.taken += 1
+        return True
+
+
+#: Python's switch interval [s] while a plant computes actions ahead (:func:`prompt_threads`).
+AHEAD_SWITCH = 2e-4
+#: The runner computes every expected action ahead while at least this moving share of
+#: them was ready when asked for (weight :data:`AHEAD_WEIGHT` of the newest), and only one
+#: in :data:`AHEAD_PROBE` otherwise.
+AHEAD_READY = 0.5
+AHEAD_WEIGHT = 1 / 16
+AHEAD_PROBE = 16
+
+
+class _Ahead:
+    """An action computed ahead: its inputs as bytes (:func:`_exact`), the generator's
+    state before and after its draws, the kernel's arguments (None once dropped), and, once
+    ``done``, its status (or error) and result record."""
+
+    __slots__ = ("key", "before", "after", "args", "done", "status", "error", "result")
+
+    def __init__(self, key: bytes, before: Any, after: Any) -> None:
+        self.key, self.before, self.after = key, before, after
+        self.args: tuple[Any, ...] | None = None
+        self.done = False
+        self.status = 0
+        self.error: BaseException | None = None
+        self.result = np.empty(1, RESULT)
+
+
+def _exact(inputs: tuple[Any, ...]) -> bytes:
+    """``inputs`` (the mode and six floats) as bytes: equal only if equal bit for bit (0.0
+    and -0.0 differ)."""
+    return _INPUTS.pack(*inputs)
+
+
+_INPUTS = struct.Struct("<q6d")
+_AHEAD: queue.SimpleQueue | None = None
+
+
+def _ahead_queue() -> queue.SimpleQueue:
+    """The queue of the thread that computes actions ahead (one for the process: on a
+    machine of two cores the simulation's own thread and it use both), started at first
+    use."""
+    global _AHEAD
+    if _AHEAD is None:
+        _AHEAD = queue.SimpleQueue()
+        threading.Thread(target=_compute_ahead, args=(_AHEAD,), name="linesim-ahead",
+                         daemon=True).start()
+    return _AHEAD
+
+
+def _compute_ahead(jobs: queue.SimpleQueue) -> None:
+    kernel = K.run_drawn_action
+    while True:
+        job = jobs.get()
+        args = job.args
+        if args is None:
+            continue  # dropped before it was started
+        try:
+            job.status = kernel(*args)
+        except BaseException as exc:  # raised by the call that takes it
+            job.error = exc
+        job.done = True
+
+
+@contextmanager
+def prompt_threads(interval: float = AHEAD_SWITCH) -> Iterator[None]:
+    """Let a thread that waits for the GIL have it within ``interval`` [s] (Python's switch
+    interval, 5 ms by default: an action computed ahead has a millisecond or two to be
+    ready); restored after."""
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(interval)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(old)
 
 
 def _plan_failed(status: int, start: Any, target: Any, params: ControlParams) -> None:

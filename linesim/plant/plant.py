@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from typing import Any
 
 import numpy as np
@@ -186,13 +187,23 @@ class Plant:
             stop.succeed()
         horizon = math.inf if until is None else until
         t = env.now
-        with quiet_gc():
+        with quiet_gc(), self._prompt_threads():
             while not stop.triggered and t < horizon:
                 t = min(horizon, t + step)
                 env.run(until=simpy.events.AnyOf(env, [stop, env.timeout(t - env.now)]))
                 if progress is not None:
                     progress(env.now, done_count())
         self.end = env.now
+
+    def _prompt_threads(self) -> AbstractContextManager[None]:
+        """The dynamic fidelity's robots compute positioning actions ahead on a thread
+        (linesim.control.positioning.ActionRunner), which gets the GIL promptly while the
+        plant runs; the kinematic fidelity has no such thread (and imports no kernel)."""
+        if self.fidelity != "dynamic":
+            return nullcontext()
+        from linesim.control.positioning import prompt_threads
+
+        return prompt_threads()
 
     def collect(self, *, interrupted: bool = False) -> dict[str, Any]:
         """Close the record: the panels table, the conservation check, the end time.

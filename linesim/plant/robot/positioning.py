@@ -121,11 +121,15 @@ class Positioning:
             if robot.fidelity == "dynamic":
                 from linesim.control.positioning import action_runner
 
-                positioner = action_runner(control)
+                positioner = action_runner(control, ahead=True)
             else:
                 def positioner(*args: Any, **kw: Any) -> PositioningResultLike:
                     return default_positioner(*args, params=control, **kw)
         self.positioner: Positioner = positioner
+        #: the positioner's start of the action expected next, if it has one
+        #: (linesim.control.positioning.ActionRunner.ahead: this robot's generator draws
+        #: for no one else, so a table's next step usually is its next draw)
+        self._ahead = getattr(positioner, "ahead", None)
         self._ctrl: dict[str, bool] = {}
         # signal names of the controllers by mode (5.1: coupled switches both tables), made
         # once
@@ -228,6 +232,12 @@ class Positioning:
                                   panel_length=job.length, fidelity=r.fidelity, rng=r.rng)
             duration, err_x, err_y, updates = res.duration, res.error_x, res.error_y, res.updates
             x_true, y_true = step.x + err_x, step.y + err_y
+            if self._ahead is not None and index + 1 < len(job.steps):
+                # the panel's next step from where this one leaves it: computed meanwhile
+                # (taken only if it is the action asked for next, with the same draws)
+                nxt = job.steps[index + 1]
+                self._ahead(nxt.mode, (x_true, y_true), (nxt.x, nxt.y), panel_mass=job.mass,
+                            panel_length=job.length, rng=r.rng)
             # the motion record's move: the time-optimal profile to where the panel ends
             t_move = max(self._p2p_x(x_true - x0), self._p2p_y(y_true - y0))
         t_move = min(t_move, duration)
