@@ -43,9 +43,10 @@ def runs(tmp_path_factory):
     return rep, singles
 
 
-def check_page(path: Path) -> dict:
+def check_page(path: Path, timeout_ms: int = 90_000) -> dict:
     """Open ``path`` in headless Chromium: the console errors and uncaught exceptions, every
-    request that is not for the file itself, and what the page drew."""
+    request that is not for the file itself, and what the page drew (waiting up to
+    ``timeout_ms`` for every chart to be drawn)."""
     from playwright.sync_api import sync_playwright
 
     errors: list[str] = []
@@ -61,7 +62,7 @@ def check_page(path: Path) -> dict:
             try:
                 page.wait_for_function(
                     f"Object.keys(window.linesimDrawn || {{}}).length >= {len(CHARTS)}",
-                    timeout=90_000)
+                    timeout=timeout_ms)
             except Exception as exc:  # noqa: BLE001 - reported below as not drawn
                 errors.append(f"not all charts drawn: {exc}")
             drawn = page.evaluate("Object.keys(window.linesimDrawn || {})")
@@ -247,14 +248,16 @@ def test_the_check_sees_script_errors_and_network_requests(runs, tmp_path):
     broken = tmp_path / "broken.html"
     broken.write_text(page.replace("<nav>", "<script>null.style;</script>"
                                    "<img src='http://192.0.2.1/x.png'><nav>", 1))
-    res = check_page(broken)
+    # these pages are meant to fail: a short wait for charts that need not come (the whole
+    # report draws in a few seconds; the 90 s of a real check is for a loaded machine)
+    res = check_page(broken, timeout_ms=10_000)
     assert any("uncaught" in e for e in res["errors"])
     assert "http://192.0.2.1/x.png" in res["requests"]
     # a page whose drawing fails is caught too
     nodraw = tmp_path / "nodraw.html"
     nodraw.write_text(page.replace("const LINESIM = {", "const LINESIM = {figures: {}, x: {",
                                    1))
-    assert check_page(nodraw)["errors"]
+    assert check_page(nodraw, timeout_ms=10_000)["errors"]
 
 
 @pytest.mark.slow

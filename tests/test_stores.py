@@ -326,7 +326,8 @@ import sys, time
 from linesim.plant.programs import ComputedProgram, ProgramCache
 from linesim.optimize import Program
 t0 = float(sys.argv[2])
-while time.time() < t0:
+time.sleep(max(0.0, t0 - 0.05 - time.time()))  # asleep while the others import
+while time.time() < t0:  # the last 50 ms spun, so that all open at the same instant
     pass
 c = ProgramCache(sys.argv[1])
 c.put_many([(sys.argv[3], ComputedProgram(Program("P", "top", 1.0, 0.5, True, None), 0.1))])
