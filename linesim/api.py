@@ -401,11 +401,15 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
     from linesim.plant.plant import Plant
     from linesim.plant.repository import KnowledgeRepository
     from linesim.record import EventLog, compute_kpis
+    from linesim.record.scanned import ScannedTables
 
     hz = layout.horizon
     repository = KnowledgeRepository(repo_path, None, layout.repository)
     plant = Plant(layout, plist, provider, repository=repository, check=check,
                   corrupt=corrupt, log=EventLog(sink=writer))
+    # the scanned panels' defects and programs, written to the store as they are scanned
+    scanned = ScannedTables(writer, plant.states)
+    provider.on_handed = scanned.handed
     until = None if hz.hours is None else hz.hours * 3600.0
     if until is not None and hasattr(provider, "reach_until"):  # no programs past the horizon
         provider.reach_until(lambda: plant.env.now, until, layout.scanner.cycle)
@@ -421,13 +425,8 @@ def _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check, re
     repository.close()
     # with a results store, the tables that grow with the horizon are in it, not here
     tables = plant.log.frames(streamed=writer is None)
-    scanned = {st.panel.id for st in plant.states.values() if st.scanned is not None}
-    tables["defects"] = _defects_table([st.panel for st in plant.states.values()
-                                        if st.panel.id in scanned])
-    facts = {(pid, side): f for pid, st in plant.states.items() if pid in scanned
-             for side, f in st.facts.items()}
-    tables["programs"] = _programs_table(
-        {k: c for k, c in provider.ready.items() if k[0] in scanned}, facts)
+    provider.on_handed = None
+    tables.update(scanned.close())  # (without a store: the defects and programs tables)
     run = {"simulated_seconds": plant.end, "wall_seconds": time.perf_counter() - t_wall,
            "events": plant.env.processed,  # SimPy events processed (a run statistic)
            "interrupted": interrupted, "program_cache_hits": provider.hits,
@@ -459,6 +458,7 @@ def _outputs_of_store(writer, tables, stage, layout, source, report, repo_path, 
     KPIs and everything is put in place at once."""
     from linesim.record.log import STREAMED
     from linesim.record.outputs import make_outputs
+    from linesim.record.scanned import read_scanned
     from linesim.record.store import RUN_OUTPUTS, StoreTables
 
     interrupted = run["interrupted"]
@@ -467,8 +467,8 @@ def _outputs_of_store(writer, tables, stage, layout, source, report, repo_path, 
     for name, df in tables.items():
         if name not in STREAMED:
             writer.append_frame(name, df)
-    # (the outputs read the held panels and sides; the defects and programs they do not)
-    held = {name: df for name, df in tables.items() if name not in ("defects", "programs")}
+    # (the outputs read the held panels and sides; the defects and programs are in the store)
+    held = dict(tables)
     kw = dict(end=end, warmup=warmup, meta=meta, report=report,
               run={**run, "wall_seconds": time.perf_counter() - t_wall})
     made = None if worker is None else worker.make(writer.commit_rows(), held, stage.path,
@@ -482,8 +482,9 @@ def _outputs_of_store(writer, tables, stage, layout, source, report, repo_path, 
     stage.commit(replaces=RUN_OUTPUTS)
     result = RunResult(kpis, tables, layout, stage.out, interrupted=interrupted)
     result.files.update({k: stage.out / p.relative_to(stage.path) for k, p in files.items()})
-    # the streamed tables read from the store when asked for
-    result.tables = StoreTables(result.files["store"], tables, STREAMED)
+    # the streamed tables, the defects and the programs read from the store when asked for
+    result.tables = StoreTables(result.files["store"], tables, STREAMED,
+                                {name: read_scanned for name in ("defects", "programs")})
     return result
 
 
@@ -527,36 +528,6 @@ def _write_outputs(result: RunResult, stage, layout, source, seed, fidelity, rep
         files["report"] = write_report(stage.path, tables, kpis, meta, pngs=pngs)
     stage.commit(replaces=RUN_OUTPUTS)
     result.files.update({k: stage.out / p.relative_to(stage.path) for k, p in files.items()})
-
-
-def _defects_table(panels) -> pd.DataFrame:
-    rows = []
-    for p in panels:
-        for side in ("top", "bottom"):
-            for d in p.side(side):  # (summaries: no geometry needed)
-                rows.append((p.id, side, d.id, d.kind.value, d.area, d.vertices))
-    return pd.DataFrame(rows, columns=["panel", "side", "defect", "kind", "area", "vertices"])
-
-
-def _programs_table(programs, facts=None) -> pd.DataFrame:
-    """The programs table of the sides ``programs`` (ComputedProgram by (panel, side)), with
-    the ``facts`` (:class:`linesim.plant.accounts.ProgramFacts`) the plant recorded of them
-    (made from the programs where missing)."""
-    from linesim.plant.accounts import ProgramFacts
-
-    facts = facts or {}
-    rows, texts = [], []
-    for (pid, side), c in sorted(programs.items()):
-        f = facts.get((pid, side)) or ProgramFacts.of(c.program)
-        rows.append((pid, side, f.accepted, f.reason, f.n_patches, f.duration, f.method,
-                     c.wall_time))
-        texts.append(c.to_json())
-    df = pd.DataFrame(rows, columns=["panel", "side", "accepted", "reason", "n_patches",
-                                     "predicted_duration", "method", "wall_time"])
-    # the programs' JSON as an object column of the texts the run holds already: pandas'
-    # text dtype would copy them (an 8 h shift: 14 MB of JSON, 43 MB as that column)
-    df["program"] = pd.Series(np.array(texts, dtype=object), dtype=object)
-    return df
 
 
 def _progress(progress) -> Callable[[str, float, float], None] | None:

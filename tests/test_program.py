@@ -392,10 +392,11 @@ def test_the_provider_looks_ahead_no_further_than_the_horizon_reaches():
     clock["now"] = 972.5  # 2 more panels at most (982.5, 992.5), and one of margin
     bounded.get(panels[0].id)
     free.get(panels[0].id)
-    assert len(bounded.keys) == 1 + 3
-    assert len(free.keys) == 1 + 20
+    # the keys of the panels looked up ahead (a panel handed over keeps none)
+    assert len(bounded.keys) == 3
+    assert len(free.keys) == 20
     clock["now"] = 0.0  # far from the horizon: the look-ahead as configured
     bounded.get(panels[1].id)
-    assert len(bounded.keys) == 2 + 20
+    assert len(bounded.keys) == 20
     with pytest.raises(ValueError, match="scan cycle"):
         free.reach_until(lambda: 0.0, 100.0, 0.0)

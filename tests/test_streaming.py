@@ -12,9 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import linesim
+from linesim.optimize import Move, Program
 from linesim.record import log as log_module
 from linesim.record import probes
 from linesim.record.log import STREAMED, EventLog
+from linesim.record.scanned import ScannedTables, read_scanned
 from linesim.record.store import ResultsWriter, read_store
 
 MACHINE = ("wall_seconds", "program_cache_hits", "programs_computed")
@@ -400,3 +402,88 @@ def test_outputs_made_by_the_worker_equal_those_made_by_the_simulating_process(
     monkeypatch.setattr(outputs, "_WORKER", "raise SystemExit(3)")  # a worker that fails
     linesim.run("envisaged", out=tmp_path / "fallback", cache=tmp_path / "here.sqlite", **kw)
     _same_outputs(tmp_path / "here", tmp_path / "fallback")
+
+
+# -- the defects and programs of the scanned panels, written as they are scanned --------
+def _scanned_run(writer, ids, held):
+    """The scan record of panels ``ids`` (two sides each; one panel not scanned, one whose
+    facts the plant did not record), as a run's program provider hands them over."""
+    from types import SimpleNamespace
+
+    from linesim.panels.model import DefectKind
+    from linesim.panels.stock import DefectSummary, PanelSummary
+    from linesim.plant.accounts import ProgramFacts
+    from linesim.plant.programs import ComputedProgram
+
+    states = {}
+    tables = ScannedTables(writer, states, held=held)
+    for k, pid in enumerate(ids):
+        defects = tuple(DefectSummary(f"{pid}-t{j:03d}", list(DefectKind)[j % 2], 0.001 * j + k,
+                                      4 + j) for j in range(k % 3))
+        panel = PanelSummary(pid, 2.5, 1.25, 0.021, 30.0 + k, defects, defects[:1], b"f" * 32)
+        computed = {}
+        for side in ("top", "bottom"):
+            prog = Program(pid, side, 2.5, 1.25, k % 4 != 1, None if k % 4 != 1 else "too big",
+                           (Move("patch", "table1", (0.1 * k, 0.2), (0.0, 0.0), 1.5 * k + 0.25),)
+                           * (k % 3), method="lsrh" if k % 2 else None)
+            computed[side] = ComputedProgram(prog, 0.001 * k, prog.to_json())
+        facts = {s: ProgramFacts.of(c.program) for s, c in computed.items()}
+        states[pid] = SimpleNamespace(panel=panel, scanned=None if k == 3 else 10.0 * k,
+                                      facts={} if k == 5 else facts)
+        tables.handed(pid, computed)
+    return tables.close()
+
+
+@pytest.mark.parametrize("ids", [[f"P{k:06d}" for k in range(9)],  # a generated stock's
+                                 ["b7", "a2", "zz", "a10", "c", "a1", "x", "é", "B"]])  # a file's
+def test_scanned_panels_tables_in_the_store_equal_those_held(tmp_path, ids):
+    held = _scanned_run(None, ids, held=2)
+    w = ResultsWriter(tmp_path / "results.sqlite")
+    assert _scanned_run(w, ids, held=2) == {}
+    w.finish({"k": 1}, {"r": 2})
+    scanned = [pid for k, pid in enumerate(ids) if k != 3]
+    assert list(held["defects"].panel.unique()) == [p for k, p in enumerate(ids)
+                                                    if k != 3 and k % 3]  # in scan order
+    assert list(held["programs"].panel) == sorted(scanned * 2)
+    assert list(held["programs"].side) == ["bottom", "top"] * len(scanned)
+    assert held["programs"].accepted.dtype == bool
+    for name in ("defects", "programs"):
+        pd.testing.assert_frame_equal(read_scanned(tmp_path / "results.sqlite", name),
+                                      held[name], obj=name)
+    got = read_store(tmp_path / "results.sqlite", tables=["programs"])[0]["programs"]
+    assert list(got.panel) == list(held["programs"].panel)  # stored in that order
+
+
+def test_the_program_provider_hands_programs_over_and_keeps_none(monkeypatch):
+    from linesim.config import ProgramConfig
+    from linesim.panels import generate_panels
+    from linesim.panels.stock import ListStock
+    from linesim.plant import programs as P
+
+    def fake(items, optimizer):  # (the stack itself is not under test here)
+        out = []
+        for source, sides in items:
+            panel = P.materialise(source)
+            for side in sides:
+                prog = Program(panel.id, side, panel.length, panel.width, True, None, [])
+                out.append((panel.id, side, prog.to_json(), 0.5))
+        return out
+
+    monkeypatch.setattr(P, "_compute_many", fake)
+    monkeypatch.setattr(P, "CACHE_BATCH", 4)
+    panels = generate_panels(7, np.random.default_rng(3))
+    cache = P.ProgramCache(None)
+    provider = P.ProgramProvider(ListStock(panels), ["top", "bottom"], ProgramConfig(),
+                                 cache=cache, workers=1)
+    handed = []
+    provider.on_handed = lambda pid, progs: handed.append((pid, sorted(progs)))
+    first = {p.id: provider.get(p.id)["top"].to_json() for p in panels[:3]}
+    # nothing held for the panels handed over (the keys of those ahead are looked up)
+    assert not provider.ready and not {pid for pid, _ in provider.keys} & set(first)
+    assert len(cache._store) == 4  # new programs stored as they come, a batch at a time
+    assert handed == [(p.id, ["bottom", "top"]) for p in panels[:3]]
+    assert provider.get(panels[1].id)["top"].to_json() == first[panels[1].id]  # asked again
+    assert provider.computed == 6 and provider.hits == 2  # (again: from the cache)
+    provider.close()
+    assert len(cache._store) == 6
+    cache.close()

@@ -35,6 +35,7 @@ from linesim.panels.stock import (
     ListStock,
     PanelRecipe,
     PanelStock,
+    PanelSummary,
     materialise,
     panel_fingerprint,
 )
@@ -132,6 +133,11 @@ def _compute_many(items: Sequence[tuple[Panel | PanelRecipe, Sequence[str]]],
     return out
 
 
+#: New programs a :class:`ProgramProvider` stores in the cache at once, as they come (a cold
+#: week computes some 80,000: all held to the end of the run, they were some 300 MB).
+CACHE_BATCH = 256
+
+
 #: Niceness of the worker processes (added to the parent's): the simulation, which waits for
 #: nobody, keeps its core when the machine is busy; the workers compute ahead of it.
 WORKER_NICENESS = 5
@@ -202,6 +208,11 @@ class ProgramProvider:
     :class:`~linesim.panels.stock.PanelStock` (a plain sequence of panels is wrapped in one):
     the cache is looked up by the panels' summaries, and only the panels whose programs are
     missing are had in full (a worker regenerates a synthetic one from its recipe).
+
+    A panel's programs are handed over, not kept: :meth:`get` forgets them (a week's programs
+    are some 300 MB of JSON), after passing them to :attr:`on_handed` if set (the run records
+    them there); a panel asked for again is looked up again.  New programs go to the cache
+    :data:`CACHE_BATCH` at a time as they come (and the rest at :meth:`close`).
     """
 
     def __init__(self, panels: PanelStock | Sequence[Panel], sides: Sequence[str],
@@ -221,6 +232,8 @@ class ProgramProvider:
         self._next = 0
         self._futures: dict[str, Any] = {}
         self._new: list[tuple[str, ComputedProgram]] = []
+        #: called with a panel's id and its programs by side when :meth:`get` hands them over
+        self.on_handed: Callable[[str, dict[str, ComputedProgram]], None] | None = None
         self.hits = 0
         self.computed = 0
         n_workers = (os.cpu_count() or 1) if workers == 0 else workers
@@ -252,10 +265,17 @@ class ProgramProvider:
         batch = [(i, stock[i]) for i in range(self._next, upto)]
         for i, p in batch:
             self._index[p.id] = i
+        self._next = upto
+        self._lookup(batch)
+
+    def _lookup(self, batch: Sequence[tuple[int, PanelSummary]]) -> None:
+        """Look the programs of the ``(index, summary)`` panels up in the cache and queue the
+        missing ones for the workers."""
+        stock = self.stock
+        for _, p in batch:
             for s in self.sides:
                 self.keys[(p.id, s)] = program_key(p, s, self.optimizer,  # type: ignore[arg-type]
                                                    _opt=self._opt, _panel=p.fingerprint)
-        self._next = upto
         found = (self.cache.get_many([self.keys[(p.id, s)] for _, p in batch
                                       for s in self.sides])
                  if self.cache is not None else {})
@@ -297,20 +317,31 @@ class ProgramProvider:
             self._schedule(self._next + self.chunk)
         if panel_id not in self._index:
             raise KeyError(f"panel {panel_id} is not among the run's panels")
+        i = self._index[panel_id]
         ahead = self.lookahead if self._reach is None else min(self.lookahead, self._reach())
-        self._schedule(self._index[panel_id] + 1 + ahead)
+        self._schedule(i + 1 + ahead)
+        if (panel_id, self.sides[0]) not in self.keys:  # handed over before: look it up again
+            self._lookup([(i, self.stock[i])])
         missing = [s for s in self.sides if (panel_id, s) not in self.ready]
         if missing:
             if panel_id in self._futures:
                 rows = self._futures.pop(panel_id).result()
             else:
-                rows = _compute_many([(self.stock.source(self._index[panel_id]), missing)],
-                                     self.optimizer)
+                rows = _compute_many([(self.stock.source(i), missing)], self.optimizer)
             for row in rows:
-                if (row[0], row[1]) not in self.ready:
+                if (row[0], row[1]) not in self.ready and (row[0], row[1]) in self.keys:
                     self._new.extend(_collect([row], self.keys, self.ready))
                     self.computed += 1
-        return {s: self.ready[(panel_id, s)] for s in self.sides}
+            if self.cache is not None and len(self._new) >= CACHE_BATCH:
+                self.cache.put_many(self._new)
+                self._new = []
+        out = {}
+        for s in self.sides:  # handed over: the provider keeps neither program nor key
+            out[s] = self.ready.pop((panel_id, s))
+            del self.keys[(panel_id, s)]
+        if self.on_handed is not None:
+            self.on_handed(panel_id, out)
+        return out
 
     def close(self) -> None:
         """Cancel what is not needed any more and store the new programs in the cache."""
@@ -318,7 +349,7 @@ class ProgramProvider:
             for fut in set(self._futures.values()):  # keep what the workers finished
                 if fut.done() and not fut.cancelled() and fut.exception() is None:
                     for row in fut.result():
-                        if (row[0], row[1]) not in self.ready:
+                        if (row[0], row[1]) not in self.ready and (row[0], row[1]) in self.keys:
                             self._new.extend(_collect([row], self.keys, self.ready))
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None

@@ -44,7 +44,7 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-from collections.abc import Collection, Iterable, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
 from contextlib import suppress
 from pathlib import Path
 from typing import Any
@@ -167,6 +167,16 @@ class ResultsWriter:
             df = _select(self._con, table)
         return _time_sorted(df)
 
+    def order(self, table: str, by: Sequence[str]) -> None:
+        """Rewrite ``table`` (of a store of one run) with its rows ordered by the columns
+        ``by`` (ties in the order they were appended)."""
+        t, tmp = ident(table), ident(f"{table}_unordered")
+        self._con.execute(f"ALTER TABLE {t} RENAME TO {tmp}")
+        self._con.execute(RESULTS.table(table).ddl())
+        keys = ", ".join([*map(ident, by), "rowid"])
+        self._con.execute(f"INSERT INTO {t} SELECT * FROM {tmp} ORDER BY {keys}")
+        self._con.execute(f"DROP TABLE {tmp}")
+
     def source(self, held: Mapping[str, pd.DataFrame] | None = None) -> StoreSource:
         """The store as written so far, as a source of its tables a part at a time
         (:class:`~linesim.record.source.StoreSource`; ``held``: the tables the run holds in
@@ -216,19 +226,26 @@ class ResultsWriter:
 class StoreTables(Mapping[str, pd.DataFrame]):
     """The tables of a run whose event-log records went to its results store: the tables
     the run held (``held``) as they are, each of the ``streamed`` ones read from the store
-    at ``path`` when first asked for (:func:`read_store`), then kept."""
+    at ``path`` when first asked for (:func:`read_store`; a table of ``loaders`` by its
+    function of the path), then kept."""
 
     def __init__(self, path: str | os.PathLike, held: Mapping[str, pd.DataFrame],
-                 streamed: Iterable[str]) -> None:
+                 streamed: Iterable[str],
+                 loaders: Mapping[str, Callable[[Path, str], pd.DataFrame]] | None = None
+                 ) -> None:
         self.path = Path(path)
         self._held = dict(held)
-        self._names = [*(n for n in streamed if n not in self._held), *self._held]
+        self._loaders = dict(loaders or {})
+        self._names = [*(n for n in streamed if n not in self._held), *self._held,
+                       *(n for n in self._loaders if n not in self._held)]
 
     def __getitem__(self, name: str) -> pd.DataFrame:
         if name not in self._held:
             if name not in self._names:
                 raise KeyError(name)
-            self._held[name] = read_store(self.path, tables=[name])[0][name]
+            load = self._loaders.get(name)
+            self._held[name] = (read_store(self.path, tables=[name])[0][name] if load is None
+                                else load(self.path, name))
         return self._held[name]
 
     def __iter__(self) -> Iterator[str]:
