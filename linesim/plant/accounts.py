@@ -15,8 +15,8 @@ from linesim.optimize import Program
 from linesim.panels.stock import PanelSummary
 from linesim.record.probes import Detail
 
-__all__ = ["ConservationError", "Ledger", "PanelState", "Patches", "ProgramFacts",
-           "predicted_time"]
+__all__ = ["ConservationError", "Ledger", "PanelCounts", "PanelState", "Patches",
+           "ProgramFacts", "predicted_time"]
 
 
 class ConservationError(AssertionError):
@@ -28,10 +28,11 @@ class PanelState:
     """Where a panel is and what happened to it.
 
     ``programs``: the parsed program of each side while the panel is in the plant (then only
-    its patch count, :class:`Patches`); ``facts``: what the results' programs table records
-    of each side's program."""
+    its patch count, :class:`Patches`); ``panel`` likewise its summary, then its
+    :class:`PanelCounts`; ``facts``: what the results' programs table records of each side's
+    program."""
 
-    panel: PanelSummary
+    panel: PanelSummary | PanelCounts
     programs: dict[str, Program | Patches]
     predicted: float
     corrupt: bool = False
@@ -44,9 +45,31 @@ class PanelState:
     facts: dict[str, ProgramFacts] = field(default_factory=dict)
 
     def done(self) -> None:
-        """The plant is done with the panel: keep only the patch count of its programs (a
-        run does not hold every panel's moves for its whole horizon)."""
+        """The plant is done with the panel: keep only the patch count of its programs and
+        the defect counts of its summary (a run does not hold every panel's moves and defects
+        for its whole horizon)."""
         self.programs = {side: Patches(p.n_patches) for side, p in self.programs.items()}
+        self.panel = PanelCounts.of(self.panel)
+
+
+class PanelCounts(NamedTuple):
+    """What the record keeps of a panel the plant is done with (the panels table's columns:
+    a week's defect summaries would be some 120 MiB)."""
+
+    id: str
+    length: float
+    width: float
+    thickness: float
+    mass: float
+    n_top: int
+    n_bottom: int
+
+    @classmethod
+    def of(cls, panel: PanelSummary | PanelCounts) -> PanelCounts:
+        if isinstance(panel, PanelCounts):
+            return panel
+        return cls(panel.id, panel.length, panel.width, panel.thickness, panel.mass,
+                   len(panel.top), len(panel.bottom))
 
 
 class Patches(NamedTuple):

@@ -33,7 +33,13 @@ import simpy
 
 from linesim.config.plant import PlantLayout
 from linesim.panels.stock import PanelSummary
-from linesim.plant.accounts import ConservationError, Ledger, PanelState, predicted_time
+from linesim.plant.accounts import (
+    ConservationError,
+    Ledger,
+    PanelCounts,
+    PanelState,
+    predicted_time,
+)
 from linesim.plant.buffer import Buffer
 from linesim.plant.environment import Environment, quiet_gc
 from linesim.plant.faults import Availability, fault_rng
@@ -219,12 +225,12 @@ class Plant:
             self.log.event(self.env.now, "plant", "interrupted", None, Interrupted(exc))
         self.log.close(self.end)
         for st in self.states.values():
-            p = st.panel
+            p = PanelCounts.of(st.panel)
             progs = st.programs
             self.log.add(
                 "panels", panel=p.id, length=p.length, width=p.width, thickness=p.thickness,
                 mass=p.mass, area=float(p.length * p.width),
-                defects_top=len(p.top), defects_bottom=len(p.bottom),
+                defects_top=p.n_top, defects_bottom=p.n_bottom,
                 patches_top=progs["top"].n_patches if "top" in progs else 0,
                 patches_bottom=progs["bottom"].n_patches if "bottom" in progs else 0,
                 scanned=st.scanned, finished=st.finished,
