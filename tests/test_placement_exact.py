@@ -462,14 +462,17 @@ def test_compiled_separated_descent_is_the_python_iteration(seed, k):
 def test_exact_proves_the_lattice_count_under_the_default_overlap_limit():
     # A 2.2 R x 1.4 R rectangle: two circles cover it (centres on its long axis at +-x with
     # 0.39 R <= x <= 0.71 R: its corners and the middle of its long sides), but not with
-    # centres sqrt(3) R apart (x >= 0.87 R); the default exact placement proves the
-    # lattice's three optimal under the limit.
+    # centres sqrt(3) R apart (x >= 0.87 R); the exact placement proves the
+    # lattice's three optimal under the limit with eight rounds of the proof (one, the
+    # default, proves less).
     d = shapely.box(1.0, 0.2, 1.0 + 2.2 * R, 0.2 + 1.4 * R)
-    pl = place_patches(d, OUTLINE, method="exact")
+    pl = place_patches(d, OUTLINE, method="exact", exact_proof_rounds=8)
     hexed = place_patches(d, OUTLINE, method="hex")
     assert pl.feasible and pl.count <= hexed.count
     assert pl.lower_bound == pl.count and pl.optimal
     assert pl.count == 3
+    quick = place_patches(d, OUTLINE, method="exact")
+    assert quick.count == 3 and 2 <= quick.lower_bound <= 3
     free = place_patches(d, OUTLINE, method="exact", **FREE)
     assert free.count == free.lower_bound == 2
 
@@ -496,3 +499,48 @@ def test_candidate_centres_of_near_coincident_points_stay_finite():
     # the circles about the two coincident points meet the third's where each does
     d = np.sqrt(((c[3:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
     assert (np.isclose(d, R, rtol=1e-9).sum(axis=1) >= 2).all()
+
+
+def test_exact_saves_the_patch_that_pushed_descents_miss_on_a_generated_panel():
+    # bench_placement's panel 11 (seed 2024), top side: a merged defect the lattice and its
+    # reduction cover with three patches; two patches 1.74-1.84 R apart (beyond the
+    # lattice's sqrt(3) R) cover it within every constraint, one behind the other along
+    # the panel, where the minimax descents with pushes keep their starts side by side.
+    from linesim.optimize import sanity_check
+    from linesim.panels import generate_panels
+
+    panel = generate_panels(20, np.random.default_rng(2024))[11]
+    d = next(x for x in sanity_check(list(panel.side("top")))
+             if x.id == "P000011-t000+P000011-t001").polygon
+    red = place_patches(d, panel.outline)
+    assert red.feasible and red.count == 3
+    pl = place_patches(d, panel.outline, method="exact")
+    assert pl.feasible and pl.count == 2 and pl.optimal  # (the defect's enclosing circle > R)
+    assert covered_on_dense_points(d, pl.centers, spacing=2e-4)
+    c = pl.centers
+    assert math.hypot(*(c[0] - c[1])) >= _dmin() * (1 - 1e-9)
+    assert panel.outline.contains(shapely.multipoints(c))
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.floats(0.0, 1.0), st.floats(0.0, math.pi), st.floats(0.90, 0.97))
+def test_split_search_finds_two_separated_circles_where_they_exist(t, phi, shrink):
+    # the defect: two overlapping disks of radius shrink R about centres at least dmin
+    # apart (so two circles of radius R with centres at least dmin apart cover it, with
+    # 0.03-0.1 R to spare: the construction is the reference); the split search must find
+    # a pair, and each pair it returns must keep the limit and cover the defect's boundary
+    from linesim.optimize.exact import two_separated_circles
+
+    dmin = _dmin()
+    dist = dmin + t * ((2.0 * shrink - 0.05) * R - dmin)
+    u = np.array([math.cos(phi), math.sin(phi)])
+    a, b = np.array([1.0, 0.2]), np.array([1.0, 0.2]) + dist * u
+    d = shapely.union(shapely.Point(*a).buffer(shrink * R, quad_segs=16),
+                      shapely.Point(*b).buffer(shrink * R, quad_segs=16))
+    pairs = two_separated_circles(d, R, dmin)
+    assert pairs
+    edge = shapely.get_coordinates(d.exterior)
+    for c in pairs:
+        assert math.hypot(*(c[0] - c[1])) >= dmin
+        dd = np.sqrt(((edge[:, None, :] - c[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+        assert (dd <= R * (1 + 1e-9)).all()

@@ -118,6 +118,14 @@ class PlacementConfig(Model):
     exact_starts: int = Param(
         8, ge=0, le=1000, source="linesim",
         doc="exact: seeded random starts of the continuous polish per patch count")
+    # Under the overlap limit the count is proved optimal by refuting one patch fewer on
+    # points of the defect (linesim.optimize.exact.separated_infeasible), round by round;
+    # few rounds by default, so that "exact" costs about what "reduce" costs.
+    exact_proof_rounds: int = Param(
+        1, ge=1, le=100, source="linesim",
+        doc="exact, under the overlap limit: rounds of the proof that one patch fewer cannot "
+            "cover the defect (on three-patch defects, and after a saving; more rounds prove "
+            "more counts optimal, at about 1-2 ms a round)")
     exact_improve: int = Param(
         3, ge=0, le=100, source="linesim",
         doc="exact: further attempts at one patch fewer after a covering is found")

@@ -71,8 +71,23 @@ BOUNDARY_STEP = 1.0 / 8.0
 INTERIOR_STEP = 1.0 / 4.0
 
 #: Under an overlap limit, the largest radius [R] with which a start's descent may leave the
-#: defect's points for its covering to be polished (:func:`find_cover`).
-POLISH_REACH = 1.01
+#: defect's points for its covering to be polished (:func:`find_cover`).  The polish moves
+#: the centres to cover the exact cells, which raises that radius by 1-7 % under the
+#: lattice's limit and 1-2 % under 0.3: of the starts polished in bench_placement's
+#: generated defects (20 panels), those that ended covered began at most 0.985 R from the
+#: points (0.3 limit; none under the lattice's, where every polish in 0.990-1.008 R failed).
+POLISH_REACH = 0.985
+
+#: :data:`POLISH_REACH` under the lattice's overlap limit (centres at least sqrt(3) R apart,
+#: the default) or a stricter one, where the polish's pushes raise the radius most: none of
+#: the 33 starts polished there (0.990-1.008 R; bench_placement's 20 panels and 300
+#: multi-patch defects of the 8 h envisaged shift) ended covered, and each polish costs
+#: about as much as the lattice search of its defect.
+LATTICE_POLISH_REACH = 0.97
+
+#: Centre distance of two lattice neighbours [R] (the lattice's overlap limit, the default of
+#: ``max_overlap_fraction``), less a rounding margin.
+LATTICE_DISTANCE = math.sqrt(3.0) * (1.0 - 1e-6)
 
 #: Branch-and-bound nodes of one set-covering programme (HiGHS ``mip_max_nodes``): its work
 #: bound instead of a clock.  The programmes of a defect of a panel solve in a few nodes;
@@ -256,6 +271,15 @@ SEP_NODE_LIMIT = 3_000
 
 #: Rounds of :func:`separated_infeasible` (searches over the splits of a growing point set).
 SEP_ROUNDS = 8
+
+#: Rounds of :func:`separated_infeasible` with which the exact method tries to prove its
+#: count optimal under the overlap limit, by default (``proof_rounds`` of
+#: :func:`exact_cover`, the ``exact_proof_rounds`` setting).  Cheap, because the exact
+#: method as the default must cost about what ``reduce`` costs: on the 8 h envisaged
+#: shift's three-patch defects 1 round proves 6 of 222 optimal (1.8 ms each), 4 rounds 44
+#: (3.5 ms), 8 rounds 92 (7.2 ms), against some 3.4 ms of the lattice search and
+#: reduction.
+SEP_QUICK_ROUNDS = 1
 
 #: The first point set of :func:`separated_infeasible`: one point per this length of the
 #: defect's boundary [R] (farthest-point samples of the defect's points).
@@ -526,6 +550,216 @@ def _new_points(q: np.ndarray, pts: np.ndarray) -> np.ndarray:
     q = q[~(q[:, None, :] == pts[None, :, :]).all(axis=2).any(axis=1)]
     _, first = np.unique(q, axis=0, return_index=True)
     return q[np.sort(first)]
+
+
+# ----------------------------------------------------------------------------------------
+# Two patches under the overlap limit: a global search over the splits by a line
+
+#: Directions of the split line in :func:`two_separated_circles` (over half a turn): a pair
+#: of centres off the split's normal by half a step loses dmin (1 - cos) = 1.5e-4 dmin of
+#: its separation, and the split itself needs no precision (the points near it are about
+#: 0.87 R from both centres).
+TWO_DIRECTIONS = 48
+
+#: Ordinates of the coarse grid on which :func:`two_separated_circles` chooses the split
+#: of each direction before the exact one-dimensional searches.
+TWO_ORDINATES = 64
+
+#: Vertices of the regular polygon inscribed in a patch circle in the exact coverage check
+#: (``linesim.optimize.placement.CIRCLE_VERTICES``; not imported: placement imports this
+#: module).
+INSCRIBED_VERTICES = 96
+
+#: Pairs of :func:`two_separated_circles` (the most room first) that the exact method
+#: checks exactly before it gives up on two patches.
+TWO_TRIES = 3
+
+#: Spacing of the boundary points of :func:`two_separated_circles` [R].
+TWO_STEP = 1.0 / 16.0
+
+#: Penalty weight of the infeasible ordinates in the convex searches of
+#: :func:`_extent_search` (an exact penalty: the slopes of the searched functions are far
+#: below it except within 1e-6 R of a disk's edge).
+_PENALTY = 1e3
+
+
+@njit(cache=True)
+def _extent(x, y, lo, hi, yv, r):
+    """The abscissae of the centres at ordinate ``yv`` within ``r`` of the points
+    ``lo..hi-1``: (xl, xu), with xl > xu when there are none (xl = inf when yv is out of reach
+    of a point)."""
+    xl = -np.inf
+    xu = np.inf
+    for p in range(lo, hi):
+        dy = yv - y[p]
+        if abs(dy) > r:
+            return np.inf, -np.inf
+        h = math.sqrt(r * r - dy * dy)
+        if x[p] - h > xl:
+            xl = x[p] - h
+        if x[p] + h < xu:
+            xu = x[p] + h
+    return xl, xu
+
+
+@njit(cache=True)
+def _extent_search(x, y, lo, hi, r, right):
+    """The leftmost (``right`` False) or rightmost abscissa of a centre within ``r`` of the
+    points ``lo..hi-1`` and its ordinate: golden-section search of the convex function
+    xl(y) + P max(0, xl - xu) (or -xu + P max(0, xl - xu)) over the ordinates every point
+    reaches.  Returns (abscissa, ordinate, feasible)."""
+    y0 = -np.inf
+    y1 = np.inf
+    for p in range(lo, hi):
+        if y[p] - r > y0:
+            y0 = y[p] - r
+        if y[p] + r < y1:
+            y1 = y[p] + r
+    if y0 > y1:
+        return 0.0, 0.0, False
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    a = y0
+    b = y1
+
+    def f(yv):
+        xl, xu = _extent(x, y, lo, hi, yv, r)
+        if not np.isfinite(xl):
+            return np.inf
+        v = -xu if right else xl
+        return v + _PENALTY * max(0.0, xl - xu)
+
+    c = b - g * (b - a)
+    d = a + g * (b - a)
+    fc = f(c)
+    fd = f(d)
+    for _ in range(60):
+        if fc <= fd:
+            b = d
+            d = c
+            fd = fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a = c
+            c = d
+            fc = fd
+            d = a + g * (b - a)
+            fd = f(d)
+        if b - a < 1e-9 * r:
+            break
+    yv = 0.5 * (a + b)
+    xl, xu = _extent(x, y, lo, hi, yv, r)
+    if not xl <= xu:
+        return 0.0, 0.0, False
+    return (xu if right else xl), yv, True
+
+
+@njit(cache=True)
+def _two_circle_splits(bx, by, r, dmin, n_dir, n_y, out):
+    """For each of ``n_dir`` directions e: the points sorted along e, the split into a
+    prefix A and a suffix B on a coarse grid of ordinates with the most room (the
+    rightmost centre of B less the leftmost of A, along e), then that room exactly.
+    ``out[i]`` = (room - dmin, direction angle, the two centres); returns the count."""
+    n = bx.shape[0]
+    x = np.empty(n)
+    y = np.empty(n)
+    la = np.empty(n)
+    ub = np.empty(n)
+    m = 0
+    for i in range(n_dir):
+        th = math.pi * i / n_dir
+        ex = math.cos(th)
+        ey = math.sin(th)
+        xr = bx * ex + by * ey
+        o = np.argsort(xr, kind="mergesort")
+        for q in range(n):
+            x[q] = xr[o[q]]
+            y[q] = -bx[o[q]] * ey + by[o[q]] * ex
+        ymin = y.min() - r
+        ymax = y.max() + r
+        la[:] = np.inf
+        ub[:] = -np.inf
+        for j in range(n_y):
+            yv = ymin + (ymax - ymin) * (j + 0.5) / n_y
+            xl = -np.inf
+            xu = np.inf
+            dead = False
+            for q in range(n):  # prefixes 0..q
+                dy = yv - y[q]
+                if dead or abs(dy) > r:
+                    dead = True
+                    break
+                h = math.sqrt(r * r - dy * dy)
+                xl = max(xl, x[q] - h)
+                xu = min(xu, x[q] + h)
+                if xl <= xu and xl < la[q]:
+                    la[q] = xl
+            xl = -np.inf
+            xu = np.inf
+            for q in range(n - 1, -1, -1):  # suffixes q..n-1
+                dy = yv - y[q]
+                if abs(dy) > r:
+                    break
+                h = math.sqrt(r * r - dy * dy)
+                xl = max(xl, x[q] - h)
+                xu = min(xu, x[q] + h)
+                if xl <= xu and xu > ub[q]:
+                    ub[q] = xu
+        best = -np.inf
+        s = -1
+        for q in range(n - 1):
+            if ub[q + 1] - la[q] > best:
+                best = ub[q + 1] - la[q]
+                s = q
+        if s < 0 or not np.isfinite(best) or best < dmin - 0.5 * r:
+            continue
+        xa, ya, oka = _extent_search(x, y, 0, s + 1, r, False)
+        xb, yb, okb = _extent_search(x, y, s + 1, n, r, True)
+        if not (oka and okb):
+            continue
+        room = xb - xa - dmin
+        # centres as far inside their ranges as the room lets them move
+        la_, ua = _extent(x, y, 0, s + 1, ya, r)
+        lb_, ubb = _extent(x, y, s + 1, n, yb, r)
+        if room > 0:
+            xa = min(xa + 0.5 * room, 0.5 * (la_ + ua))
+            xb = max(xb - 0.5 * room, 0.5 * (lb_ + ubb))
+        out[m, 0] = room
+        out[m, 1] = th
+        out[m, 2] = xa * ex - ya * ey
+        out[m, 3] = xa * ey + ya * ex
+        out[m, 4] = xb * ex - yb * ey
+        out[m, 5] = xb * ey + yb * ex
+        m += 1
+    return m
+
+
+def two_separated_circles(defect: Polygon, radius: float, dmin: float) -> list[np.ndarray]:
+    """Pairs of centres at least ``dmin`` apart whose circles of radius R cover the defect's
+    boundary points, best first (the most room beyond ``dmin``).
+
+    Two circles split the defect by the bisector of their centres, a line perpendicular to
+    the line of the centres; so for every direction e of :data:`TWO_DIRECTIONS` over half
+    a turn the boundary points are sorted along e and split into a prefix A and the rest
+    B.  The centres of a circle covering A form the intersection of the disks about its
+    points, whose leftmost point along e is found by a convex one-dimensional search (the
+    same for B's rightmost); the pair is separated enough when B's rightmost less A's
+    leftmost reaches ``dmin`` (along e, so at least ``dmin`` apart).  A global search
+    where the minimax descent with pushes stays in the basin of its start (two centres
+    side by side where the defect needs them one behind the other).  The caller checks
+    the coverage of the defect exactly (shapely) and the constraints of (3.1b).
+    """
+    b = shapely.get_coordinates(shapely.segmentize(defect.exterior, TWO_STEP * radius))[:-1]
+    # within the inradius of the regular polygon that stands for a patch in the exact
+    # coverage check (linesim.optimize.placement.CIRCLE_VERTICES), whatever its phase
+    r = radius * math.cos(math.pi / INSCRIBED_VERTICES) * (1.0 - 1e-7)
+    out = np.empty((TWO_DIRECTIONS, 6))
+    m = _two_circle_splits(np.ascontiguousarray(b[:, 0]), np.ascontiguousarray(b[:, 1]), r,
+                           dmin * (1.0 + 1e-7), TWO_DIRECTIONS, TWO_ORDINATES, out)
+    res = out[:m]
+    res = res[res[:, 0] >= 0.0]
+    res = res[np.argsort(-res[:, 0], kind="stable")]
+    return [row[2:].reshape(2, 2).copy() for row in res]
 
 
 # ----------------------------------------------------------------------------------------
@@ -854,11 +1088,13 @@ def find_cover(defect: Polygon, radius: float, k: int, starts: list[np.ndarray],
     best_rho = found[0][0] if found else math.inf
     frame = _frame(defect, radius)
     # Only starts that leave the defect's points within POLISH_REACH of their centres are
-    # polished: the polish (the exact cells) mostly raises that radius, and none of those it
-    # brought below R in bench_placement's generated defects (default and 0.3 overlap
-    # limits) started above 1.01 R.
-    for rho, c in found[:3]:
-        if rho > radius * (POLISH_REACH if sep else 1.03):
+    # polished (under an overlap limit; else 1.03 R): the polish (the exact cells) mostly
+    # raises that radius.
+    reach = 1.03
+    if sep:
+        reach = LATTICE_POLISH_REACH if dmin >= LATTICE_DISTANCE * radius else POLISH_REACH
+    for rho, c in found[:1 if sep else 3]:
+        if rho > radius * reach:
             break
         if deadline is None or time.perf_counter() < deadline:
             # the exact minimax polish on the Voronoi cells
@@ -915,6 +1151,7 @@ def exact_cover(
     improve_rounds: int = 3,
     seed: int = 0,
     separate: bool = False,
+    proof_rounds: int = SEP_QUICK_ROUNDS,
 ) -> ExactResult:
     """Search for a covering with fewer than ``incumbent`` circles and prove a lower bound.
 
@@ -938,22 +1175,23 @@ def exact_cover(
     sep = separate and dmin > 0
     if sep:
         # Under the overlap limit the bound is the separated one (the set-covering bound
-        # below ignores the limit, so it mostly stays below the lattice's count): one patch
-        # fewer than the incumbent refuted on points of the defect proves it optimal; else
-        # one patch fewer than that, on the same points, gives the bound; else the
-        # set-covering rounds below do.
-        proved, _, witness = separated_infeasible(defect, radius, incumbent - 1, dmin,
-                                                        pool=pool)
-        if proved:
-            return ExactResult(None, incumbent, 0, False)
-        if witness is not None and len(witness) == incumbent - 1:
-            milp_starts.append(witness)
-        if incumbent - 2 >= lb and separated_infeasible(defect, radius, incumbent - 2, dmin,
-                                                        pool=pool)[0]:
-            lb = incumbent - 1
-        if lb >= incumbent - 1:
-            bound_rounds = 0  # (on any points the separated bound is at least as high)
-    pts = farthest_points(pool, max(8, 3 * incumbent))
+        # below ignores the limit, so it mostly stays below the lattice's count, and its
+        # programmes cost more than the lattice search).  Three patches: the split search
+        # for two, then the proof.  More: the search below tries one patch fewer (it
+        # polishes only a start that comes near a covering, so mostly it ends at once),
+        # and the bound is settled after it (:func:`_separated_bound`).
+        if incumbent == 3:
+            # two patches instead of three: the global search over the splits by a line
+            # (it is the search at two: the descents below find no pair it misses), then
+            # the proof that two separated circles cannot cover the defect
+            for c in two_separated_circles(defect, radius, dmin)[:TWO_TRIES]:
+                if accept(c):
+                    return ExactResult(c, lb, 0, False)
+            proved = separated_infeasible(defect, radius, 2, dmin, pool=pool,
+                                          rounds=proof_rounds)[0]
+            return ExactResult(None, 3 if proved else lb, 0, False)
+        bound_rounds = 0
+    pts = farthest_points(pool, max(8, 3 * incumbent)) if bound_rounds else pool
 
     def bound(pts: np.ndarray) -> None:
         nonlocal lb, rounds
@@ -996,11 +1234,17 @@ def exact_cover(
     while k < best_n:
         starts = [m for m in milp_starts if len(m) == k]
         if incumbent_centres is not None and len(incumbent_centres) == k + 1:
-            for i in np.argsort(_cell_sizes(incumbent_centres, defect, radius))[:2]:
-                starts.append(np.delete(incumbent_centres, i, axis=0))
+            # (under the overlap limit the incumbent without each of its centres, and no
+            # random seedings: the projected descents are compiled, cheaper than the cells
+            # that would rank them; on the 8 h shift's defects of four or more patches no
+            # start of either kind led to a covering under the lattice's limit)
+            drop = (range(k + 1) if sep else
+                    np.argsort(_cell_sizes(incumbent_centres, defect, radius))[:2])
+            starts += [np.delete(incumbent_centres, i, axis=0) for i in drop]
         found, rho = find_cover(defect, radius, k, starts, accept, dmin=dmin, push=push,
-                                deadline=deadline, n_random=random_starts, rng=rng,
-                                points=pool, separate=separate)
+                                deadline=deadline,
+                                n_random=0 if sep else random_starts, rng=rng, points=pool,
+                                separate=separate)
         if found is not None:
             best, best_n = found, k
             break
@@ -1025,8 +1269,28 @@ def exact_cover(
             best, best_n = found, best_n - 1
         elif rho > radius * 1.03:
             break
+    if sep and best is not None:
+        # (with no covering found the bound stays the cheap one: on the 8 h shift's defects
+        # of four or more patches even one round of the proof costs more than the search
+        # and the lattice together, and proves one in eight)
+        lb = _separated_bound(defect, radius, best_n, lb, dmin, pool, proof_rounds)
     stopped = lb < best_n and deadline is not None and time.perf_counter() > deadline
     return ExactResult(best, lb, rounds, stopped)
+
+
+def _separated_bound(defect: Polygon, radius: float, n: int, lb: int, dmin: float,
+                     pool: np.ndarray, rounds: int) -> int:
+    """The lower bound under the overlap limit for a placement of ``n`` patches: ``n`` when
+    ``n - 1`` separated circles are refuted in ``rounds``, else ``n - 1`` when
+    ``n - 2`` are (one round: one patch fewer than that is mostly refuted at once), else
+    ``lb``."""
+    if n - 1 > lb and separated_infeasible(
+            defect, radius, n - 1, dmin, pool=pool, rounds=rounds)[0]:
+        return n
+    if n - 2 >= lb and separated_infeasible(defect, radius, n - 2, dmin, pool=pool,
+                                            rounds=1)[0]:
+        return n - 1
+    return lb
 
 
 def _cell_sizes(c: np.ndarray, defect: Polygon, radius: float) -> np.ndarray:

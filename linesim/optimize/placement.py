@@ -1124,6 +1124,7 @@ def _search_all_centres(
         dmin=dmin, push=push, deadline=deadline,
         random_starts=cfg.exact_starts if random_starts is None else random_starts,
         bound_rounds=bound_rounds, improve_rounds=improve_rounds, separate=separate,
+        proof_rounds=cfg.exact_proof_rounds,
     )
     lb = max(res.lower_bound, lb_floor)
     stopped = inc.stopped_early or res.stopped_early
