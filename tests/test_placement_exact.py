@@ -14,7 +14,7 @@ import scipy.spatial
 import shapely
 import shapely.affinity
 from coverings import R, disc, square  # the published reference (tests/coverings.py)
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
@@ -76,7 +76,10 @@ def _brute_force_cover(points: np.ndarray) -> int:
     n = len(points)
 
     def fits(idx) -> bool:
-        return shapely.minimum_bounding_radius(shapely.multipoints(points[list(idx)])) <= R
+        # (snapped to a 1e-12 m grid: GEOS's minimum bounding circle of points two of
+        # which are 1e-86 m apart comes out wrong, 7.8 mm for a set 44 mm across)
+        sub = np.round(points[list(idx)], 12)
+        return shapely.minimum_bounding_radius(shapely.multipoints(sub)) <= R
 
     best = n
     def rec(rest: tuple[int, ...], groups: int) -> None:
@@ -97,6 +100,7 @@ def _brute_force_cover(points: np.ndarray) -> int:
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(st.floats(0, 0.06), st.floats(0, 0.06)), min_size=1, max_size=7),)
+@example(xy=[(0.0, 0.0), (0.0, 0.015625), (0.03125, 0.03125), (2.98e-86, 0.0)])
 def test_lower_bound_of_points_equals_brute_force(xy):
     pts = np.array(xy, dtype=float)
     lb, cover = cover_lower_bound(pts, R)
