@@ -379,24 +379,41 @@ def test_kernel_cache_is_keyed_by_every_kernel_source(monkeypatch):
 
 def test_the_provider_looks_ahead_no_further_than_the_horizon_reaches():
     """A plant's scanner takes at most one panel per scan cycle (2.3): near the horizon the
-    provider schedules only the panels the run can still ask for, not ``lookahead`` more."""
-    from linesim.panels import generate_panels
+    provider schedules (and has generated) only the panels the run can still ask for, not
+    ``lookahead`` more."""
+    from linesim.panels.stock import GeneratedStock
     from linesim.plant.programs import ProgramProvider
 
-    panels = generate_panels(40, np.random.default_rng(4))
+    bounded_panels = GeneratedStock(40, np.random.default_rng(4))
+    free_panels = GeneratedStock(40, np.random.default_rng(4))
     clock = {"now": 0.0}
-    bounded = ProgramProvider(panels, ["top"], ProgramConfig(), workers=1, chunk=1,
+    bounded = ProgramProvider(bounded_panels, ["top"], ProgramConfig(), workers=1, chunk=1,
                               lookahead=20)
-    free = ProgramProvider(panels, ["top"], ProgramConfig(), workers=1, chunk=1, lookahead=20)
+    free = ProgramProvider(free_panels, ["top"], ProgramConfig(), workers=1, chunk=1,
+                           lookahead=20)
     bounded.reach_until(lambda: clock["now"], 1000.0, 10.0)
     clock["now"] = 972.5  # 2 more panels at most (982.5, 992.5), and one of margin
-    bounded.get(panels[0].id)
-    free.get(panels[0].id)
-    # the keys of the panels looked up ahead (a panel handed over keeps none)
-    assert len(bounded.keys) == 3
-    assert len(free.keys) == 20
+    bounded.get("P000000")
+    free.get("P000000")
+    assert bounded_panels.generated == 1 + 3
+    assert free_panels.generated == 1 + 20
     clock["now"] = 0.0  # far from the horizon: the look-ahead as configured
-    bounded.get(panels[1].id)
-    assert len(bounded.keys) == 20
+    bounded.get("P000001")
+    assert bounded_panels.generated == 2 + 20
     with pytest.raises(ValueError, match="scan cycle"):
         free.reach_until(lambda: 0.0, 100.0, 0.0)
+
+
+def test_the_provider_looks_ahead_as_far_as_the_pace_so_far_reaches_with_a_margin():
+    """After 61 panels in 6,000 s, 4,000 s before the horizon: the pace so far reaches
+    61 / 6000 * 4000 = 40.7 more panels; with the 25 % margin and 8 panels of slack,
+    ceil(50.8) + 8 = 59 (the scan cycle alone would allow 401)."""
+    from linesim.panels.stock import GeneratedStock
+    from linesim.plant.programs import ProgramProvider
+
+    panels = GeneratedStock(150, np.random.default_rng(5))
+    prov = ProgramProvider(panels, ["top"], ProgramConfig(), workers=1, chunk=1,
+                           lookahead=100)
+    prov.reach_until(lambda: 6000.0, 10000.0, 10.0)
+    prov.get("P000060")
+    assert panels.generated == 61 + 59

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -137,6 +138,12 @@ def _compute_many(items: Sequence[tuple[Panel | PanelRecipe, Sequence[str]]],
 #: week computes some 80,000: all held to the end of the run, they were some 300 MB).
 CACHE_BATCH = 256
 
+#: The look-ahead's bound by a run's pace so far (:meth:`ProgramProvider.reach_until`): the
+#: panels taken per simulated second so far, times the time left, times ``1 + PACE_MARGIN``,
+#: plus ``PACE_SLACK`` panels; trusted after ``PACE_MIN_PANELS`` panels.
+PACE_MARGIN = 0.25
+PACE_SLACK = 8
+PACE_MIN_PANELS = 50
 
 #: Niceness of the worker processes (added to the parent's): the simulation, which waits for
 #: nobody, keeps its core when the machine is busy; the workers compute ahead of it.
@@ -241,19 +248,29 @@ class ProgramProvider:
                                           initargs=(os.getpid(),))
                       if n_workers > 1 else None)
         self._warm = False  # the stack's kernels compiled in this process
-        self._reach: Callable[[], int] | None = None
+        self._reach: Callable[[int], int] | None = None
 
     def reach_until(self, now: Callable[[], float], until: float, cycle: float) -> None:
-        """Look ahead no further than the run can reach: the plant's scanner takes at most
-        one panel per scan ``cycle`` [s] (2.3), so after the panel it asks for at ``now()``
-        [s] it can ask for at most ``(until - now()) / cycle + 1`` more before the horizon
-        ``until`` [s].  Without it the look-ahead computes up to ``lookahead`` programs past
-        the last panel a run reaches (some 4 % of an 8 h shift's)."""
+        """Look ahead no further than the run can reach before the horizon ``until`` [s].
+
+        The plant's scanner takes at most one panel per scan ``cycle`` [s] (2.3): after the
+        panel it asks for at ``now()`` [s], at most ``(until - now()) / cycle + 1`` more.  A
+        plant mostly takes them more slowly (the robots set its pace), so the look-ahead is
+        also bounded by the pace so far, with a margin (:data:`PACE_MARGIN`,
+        :data:`PACE_SLACK`): a run that speeds up at its end waits for a program now and then
+        (wall time; the programs and every result are the same).  Without it the look-ahead
+        computes up to ``lookahead`` programs past the last panel a run reaches (some 4 % of
+        an 8 h shift's)."""
         if not cycle > 0:
             raise ValueError(f"the scan cycle must be positive, got {cycle!r} s")
 
-        def reach() -> int:
-            return max(int((until - now()) // cycle) + 1, 1)
+        def reach(index: int) -> int:
+            t = now()
+            left = until - t
+            n = int(left // cycle) + 1
+            if t > 0.0 and index >= PACE_MIN_PANELS:
+                n = min(n, math.ceil((index + 1) / t * left * (1.0 + PACE_MARGIN)) + PACE_SLACK)
+            return max(n, 1)
 
         self._reach = reach
 
@@ -318,7 +335,7 @@ class ProgramProvider:
         if panel_id not in self._index:
             raise KeyError(f"panel {panel_id} is not among the run's panels")
         i = self._index[panel_id]
-        ahead = self.lookahead if self._reach is None else min(self.lookahead, self._reach())
+        ahead = self.lookahead if self._reach is None else min(self.lookahead, self._reach(i))
         self._schedule(i + 1 + ahead)
         if (panel_id, self.sides[0]) not in self.keys:  # handed over before: look it up again
             self._lookup([(i, self.stock[i])])
