@@ -71,6 +71,8 @@ def test_rows_are_those_of_the_entries_requests_and_returns(tmp_path, monkeypatc
     expected_programs[("P0", "top")] = ["P0", "top", 1, None, p.n_patches, p.duration,
                                         t - 100.0, t, p.to_json(), None, None, None]
     assert rep.program("P1", "bottom") == _program(1, "bottom")
+    rep.settle("P7")  # (never requested: a panel rejected at the scanner) final at once
+    assert ("P7", "top") not in rep._open and ("P7", "bottom") not in rep._open
     rep.close()
     con = sqlite3.connect(path)
     try:

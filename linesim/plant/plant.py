@@ -141,6 +141,7 @@ class Plant:
         state.fate, state.reason, state.finished = fate, reason, self.env.now
         state.location = fate
         state.done()
+        self.repository.settle(state.panel.id)
         self.ledger.in_process -= 1
         if fate == "outbound":
             self.ledger.out += 1

@@ -132,6 +132,17 @@ class KnowledgeRepository:
         if len(self._final) >= _BATCH_ROWS:
             self._write()
 
+    def settle(self, panel: str) -> None:
+        """The plant is done with the panel: its programs rows are final (a panel rejected at
+        the scanner or diverted never returns a data set; held to the end, a week's rejects'
+        rows with their JSON were some 20 MB)."""
+        for side in ("top", "bottom"):
+            row = self._open.pop((panel, side), None)
+            if row is not None:
+                self._final.append(row)
+        if len(self._final) >= _BATCH_ROWS:
+            self._write()
+
     def _write(self, everything: bool = False) -> None:
         """Write the panels rows and the final programs rows held (``everything``: the open
         ones too, which are then written and no longer held)."""
