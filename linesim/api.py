@@ -374,7 +374,7 @@ def _simulate(layout, plist, provider, corrupt, stage, repo_path, check, report_
     if writer is not None and _long_run(layout.horizon):  # (linesim.record.outputs)
         from linesim.record.outputs import OutputsWorker
 
-        worker = OutputsWorker(report)
+        worker = OutputsWorker(report, stage.path)
     try:
         with arrow_system_pool():
             return _simulate_into(layout, plist, provider, corrupt, stage, repo_path, check,

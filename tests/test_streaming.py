@@ -404,6 +404,41 @@ def test_outputs_made_by_the_worker_equal_those_made_by_the_simulating_process(
     _same_outputs(tmp_path / "here", tmp_path / "fallback")
 
 
+def test_the_report_hands_its_figures_to_the_png_process_started_early(tmp_path,
+                                                                       monkeypatch):
+    """The outputs' worker starts the report's PNG process for the run's staging folder at
+    once; the report hands that process its inputs, and starts a process of its own where
+    the early one is for another folder or is gone (as without one)."""
+    import time
+
+    import linesim.report as R
+    from linesim.record.outputs import OutputsWorker
+
+    worker = OutputsWorker(True, tmp_path / "stage")
+    try:
+        limit = time.monotonic() + 60
+        while not (tmp_path / "stage" / "report").is_dir():  # made by the early PngJob
+            assert worker._proc.poll() is None and time.monotonic() < limit, worker.error
+            time.sleep(0.05)
+    finally:
+        worker.close()
+    monkeypatch.setattr(R, "_png_inputs", lambda tables, kpis, meta: {"inputs": 1})
+    early = R.PngJob(tmp_path / "report")
+    assert R.start_pngs(tmp_path, {}, {}, {}, job=early) is early
+    assert early.inputs == {"inputs": 1}
+    early.close()
+    other = R.PngJob(tmp_path / "elsewhere")
+    job = R.start_pngs(tmp_path, {}, {}, {}, job=other)
+    assert job is not other and other._proc is None and job.folder == tmp_path / "report"
+    job.close()
+    monkeypatch.setattr(R, "_WORKER", "raise SystemExit(3)")  # an early process that died
+    gone = R.PngJob(tmp_path / "report")
+    gone._proc.wait()
+    job = R.start_pngs(tmp_path, {}, {}, {}, job=gone)
+    assert job is not gone and gone._proc is None and job.inputs == {"inputs": 1}
+    job.close()
+
+
 # -- the defects and programs of the scanned panels, written as they are scanned --------
 def _scanned_run(writer, ids, held):
     """The scan record of panels ``ids`` (two sides each; one panel not scanned, one whose

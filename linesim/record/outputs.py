@@ -13,7 +13,10 @@ the worker reads them (:func:`make_outputs`), writes its files into the run's st
 and sends the KPIs back; the simulating process writes them into the store and puts the
 outputs in place at once (:class:`linesim.record.store.OutputStage`).  The figures are those
 the simulating process would compute from the same store: the same functions over the same
-rows (the held tables, ``panels`` and ``sides``, are handed over as they are).
+rows (the held tables, ``panels`` and ``sides``, are handed over as they are).  With a
+report, the worker starts the report's PNG process (:class:`linesim.report.PngJob`) as soon as
+it starts itself, so that matplotlib's imports (some 1 s) overlap the simulation too, and hands
+it the figures' inputs when the report's tables are read.
 
 If the worker cannot start, dies or fails, the simulating process makes the outputs itself
 (:func:`make_outputs` in-process, where a real error is raised as itself).  A run shorter
@@ -46,14 +49,16 @@ _WORKER = ("import sys; sys.path.insert(0, sys.argv[1]); "
 
 def make_outputs(store: str | os.PathLike | Any, held: Mapping[str, Any], folder: str | Path, *,
                  end: float, warmup: float, run: Mapping[str, Any], meta: Mapping[str, Any],
-                 report: bool) -> dict[str, Any]:
+                 report: bool, pngs: Any = None) -> dict[str, Any]:
     """The KPIs of a run and its output files in ``folder`` (its staging folder).
 
     ``store``: the results store's file with every table but the KPIs and the run metadata
     committed (or a :class:`~linesim.record.source.TableSource` over it); ``held``: the
     tables the run held in memory that the outputs read; ``run``: the run statistics that
     follow the KPIs (``wall_seconds`` until the KPIs are asked for, to which their
-    computation is added); ``meta``: the run metadata the report shows.  Returns
+    computation is added); ``meta``: the run metadata the report shows; ``pngs``: the
+    :class:`~linesim.report.PngJob` started earlier for ``folder/report`` (or None: the
+    report starts its own, :func:`linesim.report.start_pngs`).  Returns
     ``{"kpis": ..., "files": {key: path}}`` (the keys of :attr:`linesim.RunResult.files`)."""
     import sqlite3
 
@@ -74,27 +79,30 @@ def make_outputs(store: str | os.PathLike | Any, held: Mapping[str, Any], folder
             kpis = compute_kpis(source, end=end, warmup=warmup)
             for key, value in run.items():
                 kpis[key] = value + time.perf_counter() - t if key == "wall_seconds" else value
-            return {"kpis": kpis, "files": _files(source, folder, kpis, meta, report)}
+            return {"kpis": kpis, "files": _files(source, folder, kpis, meta, report, pngs)}
     finally:
         if con is not None:
             con.close()
 
 
 def _files(source: Any, folder: Path, kpis: dict[str, Any], meta: Mapping[str, Any],
-           report: bool) -> dict[str, Path]:
+           report: bool, pngs: Any = None) -> dict[str, Path]:
     """The Parquet files, ``kpis.json`` and the report (its PNGs drawn in a worker process of
-    their own while the Parquet files are written)."""
+    their own while the Parquet files are written: ``pngs``'s, if it was started earlier)."""
     import json
 
     from linesim.record.store import atomic_open, export_parquet
 
     files: dict[str, Path] = {}
-    pngs = drawn = None
+    drawn = None
     if report:
         from linesim.report import report_tables, start_pngs
 
         drawn = report_tables(source, kpis)
-        pngs = start_pngs(folder, drawn, kpis, meta)
+        pngs = start_pngs(folder, drawn, kpis, meta, job=pngs)
+    elif pngs is not None:
+        pngs.close()
+        pngs = None
     try:
         for p in export_parquet(source, folder / "parquet"):
             files[p.stem + ".parquet"] = p
@@ -114,14 +122,19 @@ def _files(source: Any, folder: Path, kpis: dict[str, Any], meta: Mapping[str, A
 
 class OutputsWorker:
     """The worker process that makes a run's outputs (module docstring); started at once,
-    it imports what the outputs need and waits for :meth:`make`."""
+    it imports what the outputs need and waits for :meth:`make`.  ``folder``: the run's
+    staging folder, into which the outputs will go; with a report, the worker starts the
+    report's PNG process for it at once (without a folder, when the tables are read)."""
 
-    def __init__(self, report: bool) -> None:
+    def __init__(self, report: bool, folder: str | Path | None = None) -> None:
         root = str(Path(__file__).resolve().parents[2])  # this very linesim, first on its path
         self.error = ""  # the worker's standard error, if it failed
+        args = ["report" if report else "no-report"]
+        if report and folder is not None:
+            args.append(str(folder))
         try:
             self._proc: subprocess.Popen | None = subprocess.Popen(
-                [sys.executable, "-c", _WORKER, root, "report" if report else "no-report"],
+                [sys.executable, "-c", _WORKER, root, *args],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         except OSError as exc:
             self._proc = None
@@ -166,11 +179,27 @@ def _stop(proc: subprocess.Popen) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """The worker: the task (pickled :func:`make_outputs` arguments) on standard input, the
-    answer pickled on standard output.  It dies with the process that started it."""
+    answer pickled on standard output.  It dies with the process that started it.  ``argv``:
+    ``report`` or ``no-report``, then the staging folder for which the report's PNG process
+    starts at once (:class:`OutputsWorker`)."""
     from linesim._process import die_with_parent
 
     args = sys.argv[1:] if argv is None else list(argv)
     die_with_parent(os.getppid())
+    pngs = None
+    if args[:1] == ["report"] and len(args) > 1:  # matplotlib imported there meanwhile
+        from linesim.report import PngJob
+
+        pngs = PngJob(Path(args[1]) / "report")
+    try:
+        return _serve(args, pngs)
+    finally:
+        if pngs is not None:
+            pngs.close()  # (nothing left to stop once the PNGs are drawn)
+
+
+def _serve(args: list[str], pngs: Any) -> int:
+    """The worker's imports, then its task (:func:`main`)."""
     # what the outputs need, imported while the plant runs
     import pyarrow.parquet  # noqa: F401
 
@@ -188,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
         task = pickle.load(sys.stdin.buffer)
     except EOFError:  # the run ended without asking (an error, Ctrl-C)
         return 0
-    answer = make_outputs(task.pop("store"), task.pop("held"), task.pop("folder"), **task)
+    answer = make_outputs(task.pop("store"), task.pop("held"), task.pop("folder"), pngs=pngs,
+                          **task)
     answer["files"] = {k: str(p) for k, p in answer["files"].items()}
     sys.stdout.buffer.write(pickle.dumps(answer, protocol=pickle.HIGHEST_PROTOCOL))
     sys.stdout.buffer.flush()

@@ -264,10 +264,22 @@ def _png_inputs(tables: Mapping[str, Any], kpis: Mapping[str, Any],
 
 
 def start_pngs(out: str | Path, tables: Mapping[str, Any], kpis: Mapping[str, Any],
-               meta: Mapping[str, Any], *, worker: bool = True) -> PngJob:
+               meta: Mapping[str, Any], *, worker: bool = True,
+               job: PngJob | None = None) -> PngJob:
     """Start drawing the report's PNGs into ``out/report/`` (in a worker process); pass
-    the job to :func:`write_report` as ``pngs``."""
-    return PngJob(Path(out) / "report", _png_inputs(tables, kpis, meta), worker=worker)
+    the job to :func:`write_report` as ``pngs``.  ``job``: a job for that folder started
+    earlier, without inputs (its worker importing matplotlib meanwhile), which gets them;
+    one whose worker could not start or is gone is closed, and a job started as without."""
+    inputs = _png_inputs(tables, kpis, meta)
+    folder = Path(out) / "report"
+    if job is not None:
+        proc = job._proc
+        if (worker and proc is not None and proc.poll() is None and job.inputs is None
+                and job.folder == folder):
+            job.send(inputs)
+            return job
+        job.close()
+    return PngJob(folder, inputs, worker=worker)
 
 
 def write_report(out: str | Path, tables: Mapping[str, Any],
